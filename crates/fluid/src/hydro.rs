@@ -54,7 +54,7 @@ use crate::bvals::fill_ghosts;
 use crate::grid::{Grid, NGHOST};
 use crate::params::{Boundaries, Boundary, Integrator, Limiter, LowMachFix, Params, RiemannSolver};
 use crate::reconstruct::slope_row;
-use crate::rsolvers::flux_row;
+use crate::rsolvers::{flux_row, Reconstruction};
 use crate::state::{cons_to_prim, Ambient, Diagnostics, Sample, Sources, State};
 use crate::util::Ptr;
 use crate::{IDN, IEN, NVAR};
@@ -715,8 +715,6 @@ struct ChunkScratch {
     fz: [[Vec<f64>; NVAR]; 2],
     fy: [[Vec<f64>; NVAR]; 2],
     fx: [Vec<f64>; NVAR],
-    wl: [Vec<f64>; NVAR],
-    wr: [Vec<f64>; NVAR],
 }
 
 impl ChunkScratch {
@@ -734,8 +732,6 @@ impl ChunkScratch {
             fz: [arr(nx * ny), arr(nx * ny)],
             fy: [arr(nx), arr(nx)],
             fx: arr(nx + 1),
-            wl: arr(nx + 1),
-            wr: arr(nx + 1),
         }
     }
 
@@ -745,13 +741,7 @@ impl ChunkScratch {
         for s in &self.slab {
             b += f(&s.wh) + f(&s.sx) + f(&s.sy) + f(&s.sz);
         }
-        b + f(&self.fz[0])
-            + f(&self.fz[1])
-            + f(&self.fy[0])
-            + f(&self.fy[1])
-            + f(&self.fx)
-            + f(&self.wl)
-            + f(&self.wr)
+        b + f(&self.fz[0]) + f(&self.fz[1]) + f(&self.fy[0]) + f(&self.fy[1]) + f(&self.fx)
     }
 }
 
@@ -803,6 +793,61 @@ fn predict_slab(ctx: &Ctx<'_>, g: [f64; 3], hancock: bool, buf: &mut SlabBuf, k:
                 a.copy_from_slice(&c[v][..n]);
             }
         }
+        if count_bad_faces(wh, [&*sx, &*sy, &*sz], o, n) > 0 {
+            first_order_where_bad(c, wh, [sx, sy, sz], o, n);
+        }
+    }
+}
+
+/// Whether all six face states of a cell, `wh -+ s_d / 2`, have positive density and
+/// pressure. `wh - |s| / 2 > 0` is evaluated exactly as the face value `wh -+ s / 2` is, so
+/// this is the same test as on the face states themselves.
+#[inline(always)]
+fn faces_positive(rho: f64, p: f64, sr: [f64; 3], sp: [f64; 3]) -> bool {
+    // NaN anywhere makes a comparison false: not positive.
+    let f = |x: f64, s: f64| x - 0.5 * s.abs() > 0.0;
+    f(rho, sr[0]) & f(rho, sr[1]) & f(rho, sr[2]) & f(p, sp[0]) & f(p, sp[1]) & f(p, sp[2])
+}
+
+/// Cells of a slab-buffer row (offset `o`, `n` cells) with a non-positive face state:
+/// a vectorisable count, so that the common all-positive row costs one pass.
+#[inline(always)]
+fn count_bad_faces(wh: &[Vec<f64>; NVAR], s: [&[Vec<f64>; NVAR]; 3], o: usize, n: usize) -> usize {
+    let (r, p) = (&wh[0][o..o + n], &wh[4][o..o + n]);
+    let sr: [&[f64]; 3] = s.map(|a| &a[0][o..o + n]);
+    let sp: [&[f64]; 3] = s.map(|a| &a[4][o..o + n]);
+    let mut bad = 0usize;
+    for i in 0..n {
+        let ok = faces_positive(r[i], p[i], sr.map(|a| a[i]), sp.map(|a| a[i]));
+        bad += usize::from(!ok);
+    }
+    bad
+}
+
+/// The rare path: cells of the row with a non-positive face state go first order, their
+/// predicted state and all face states the cell's `W^n` (see the module docs).
+#[inline(never)]
+fn first_order_where_bad(
+    c: [&[f64]; NVAR],
+    wh: &mut [Vec<f64>; NVAR],
+    s: [&mut [Vec<f64>; NVAR]; 3],
+    o: usize,
+    n: usize,
+) {
+    let [sx, sy, sz] = s;
+    for i in 0..n {
+        let t = o + i;
+        let sr = [sx[0][t], sy[0][t], sz[0][t]];
+        let sp = [sx[4][t], sy[4][t], sz[4][t]];
+        if faces_positive(wh[0][t], wh[4][t], sr, sp) {
+            continue;
+        }
+        for v in 0..NVAR {
+            wh[v][t] = c[v][i];
+            sx[v][t] = 0.0;
+            sy[v][t] = 0.0;
+            sz[v][t] = 0.0;
+        }
     }
 }
 
@@ -851,81 +896,33 @@ fn predict_row(
     }
 }
 
-/// Face states (local order, relative velocities) for a row of faces between cells `a`
-/// (left) and `b` (right); falls back to the cell's `W^n` where a state is not positive.
+/// Riemann fluxes (ALE, inertial, local order) through a row of `n` faces normal to axis `d`
+/// between the cells `a` (left) and `b` (right) of the slab buffers: predicted values `ah`,
+/// `bh` and slopes `a_s`, `b_s` along `d` (global order; permuted here).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn face_states(
-    d: usize,
-    w: [f64; 3],
-    ah: [&[f64]; NVAR],
-    a_s: [&[f64]; NVAR],
-    aw: [&[f64]; NVAR],
-    bh: [&[f64]; NVAR],
-    b_s: [&[f64]; NVAR],
-    bw: [&[f64]; NVAR],
-    wl: &mut [Vec<f64>; NVAR],
-    wr: &mut [Vec<f64>; NVAR],
-    n: usize,
-) {
-    let pm = perm(d);
-    let wloc = [0.0, w[d], w[(d + 1) % 3], w[(d + 2) % 3], 0.0];
-    let ah: [&[f64]; NVAR] = std::array::from_fn(|v| &ah[pm[v]][..n]);
-    let a_s: [&[f64]; NVAR] = std::array::from_fn(|v| &a_s[pm[v]][..n]);
-    let aw: [&[f64]; NVAR] = std::array::from_fn(|v| &aw[pm[v]][..n]);
-    let bh: [&[f64]; NVAR] = std::array::from_fn(|v| &bh[pm[v]][..n]);
-    let b_s: [&[f64]; NVAR] = std::array::from_fn(|v| &b_s[pm[v]][..n]);
-    let bw: [&[f64]; NVAR] = std::array::from_fn(|v| &bw[pm[v]][..n]);
-    let [l0, l1, l2, l3, l4] = wl;
-    let [r0, r1, r2, r3, r4] = wr;
-    let (l0, l1, l2, l3, l4) = (
-        &mut l0[..n],
-        &mut l1[..n],
-        &mut l2[..n],
-        &mut l3[..n],
-        &mut l4[..n],
-    );
-    let (r0, r1, r2, r3, r4) = (
-        &mut r0[..n],
-        &mut r1[..n],
-        &mut r2[..n],
-        &mut r3[..n],
-        &mut r4[..n],
-    );
-    for i in 0..n {
-        let l: [f64; NVAR] = std::array::from_fn(|v| ah[v][i] + 0.5 * a_s[v][i]);
-        let r: [f64; NVAR] = std::array::from_fn(|v| bh[v][i] - 0.5 * b_s[v][i]);
-        let okl = l[0] > 0.0 && l[4] > 0.0;
-        let okr = r[0] > 0.0 && r[4] > 0.0;
-        let l: [f64; NVAR] = std::array::from_fn(|v| if okl { l[v] } else { aw[v][i] } - wloc[v]);
-        let r: [f64; NVAR] = std::array::from_fn(|v| if okr { r[v] } else { bw[v][i] } - wloc[v]);
-        l0[i] = l[0];
-        l1[i] = l[1];
-        l2[i] = l[2];
-        l3[i] = l[3];
-        l4[i] = l[4];
-        r0[i] = r[0];
-        r1[i] = r[1];
-        r2[i] = r[2];
-        r3[i] = r[3];
-        r4[i] = r[4];
-    }
-}
-
-/// Riemann fluxes (ALE, inertial, local order) for the face states in `wl`, `wr`.
-#[inline(always)]
-fn solve(
+fn face_fluxes(
     ctx: &Ctx<'_>,
     d: usize,
-    wl: &[Vec<f64>; NVAR],
-    wr: &[Vec<f64>; NVAR],
+    ah: [&[f64]; NVAR],
+    a_s: [&[f64]; NVAR],
+    bh: [&[f64]; NVAR],
+    b_s: [&[f64]; NVAR],
     out: [&mut [f64]; NVAR],
 ) {
-    let n = out[0].len();
+    let pm = perm(d);
+    fn permuted<'a>(pm: [usize; NVAR], a: [&'a [f64]; NVAR]) -> [&'a [f64]; NVAR] {
+        std::array::from_fn(|v| a[pm[v]])
+    }
+    let loc = |a| permuted(pm, a);
+    let rec = Reconstruction {
+        lh: loc(ah),
+        ls: loc(a_s),
+        rh: loc(bh),
+        rs: loc(b_s),
+    };
     let wloc = [ctx.w[d], ctx.w[(d + 1) % 3], ctx.w[(d + 2) % 3]];
-    let l: [&[f64]; NVAR] = std::array::from_fn(|v| &wl[v][..n]);
-    let r: [&[f64]; NVAR] = std::array::from_fn(|v| &wr[v][..n]);
-    flux_row(ctx.solver, ctx.low_mach, ctx.gamma, wloc, l, r, out);
+    flux_row(ctx.solver, ctx.low_mach, ctx.gamma, wloc, rec, out);
 }
 
 /// Rows of the padded arrays starting at `b`.
@@ -947,35 +944,20 @@ fn rows_mut(a: &mut [Vec<f64>; NVAR], off: usize, n: usize) -> [&mut [f64]; NVAR
 /// The plane of z faces between the slabs `k - 1` (`a`) and `k` (`b`), into `fz` (row `j`
 /// at `j nx`).
 #[inline(always)]
-fn z_plane(
-    ctx: &Ctx<'_>,
-    a: &SlabBuf,
-    b: &SlabBuf,
-    k: isize,
-    fz: &mut [Vec<f64>; NVAR],
-    wl: &mut [Vec<f64>; NVAR],
-    wr: &mut [Vec<f64>; NVAR],
-) {
-    let grid = ctx.grid;
-    let [nx, ny, _] = grid.dims();
+fn z_plane(ctx: &Ctx<'_>, a: &SlabBuf, b: &SlabBuf, fz: &mut [Vec<f64>; NVAR]) {
+    let [nx, ny, _] = ctx.grid.dims();
     let sn = nx + 2;
     for j in 0..ny {
         let o = (j + 1) * sn + 1;
-        let ji = j as isize;
-        face_states(
+        face_fluxes(
+            ctx,
             2,
-            ctx.w,
             rows_of(&a.wh, o),
             rows_of(&a.sz, o),
-            rows_at(ctx.wp, grid.pidx(0, ji, k - 1)),
             rows_of(&b.wh, o),
             rows_of(&b.sz, o),
-            rows_at(ctx.wp, grid.pidx(0, ji, k)),
-            wl,
-            wr,
-            nx,
+            rows_mut(fz, j * nx, nx),
         );
-        solve(ctx, 2, wl, wr, rows_mut(fz, j * nx, nx));
     }
 }
 
@@ -991,8 +973,6 @@ fn update_slab(
     m: usize,
     fy: &mut [[Vec<f64>; NVAR]; 2],
     fx: &mut [Vec<f64>; NVAR],
-    wl: &mut [Vec<f64>; NVAR],
-    wr: &mut [Vec<f64>; NVAR],
 ) {
     let grid = ctx.grid;
     let [nx, ny, _] = grid.dims();
@@ -1000,47 +980,34 @@ fn update_slab(
     let idx = &grid.axes[0].inv_dx_padded[NGHOST..NGHOST + nx];
     let idz = grid.axes[2].inv_dx_padded[m + NGHOST];
     let dt = ctx.dt;
-    let mi = m as isize;
     let (pmx, pmy, pmz) = (perm(0), perm(1), perm(2));
     // Local slot of each global variable in faces normal to x, y, z.
     let slot = |pm: [usize; NVAR], gv: usize| pm.iter().position(|&q| q == gv).unwrap_or(0);
     let (f0, f1) = fy.split_at_mut(1);
     let (mut fp, mut fc) = (&mut f0[0], &mut f1[0]);
     for j in 0..=ny {
-        let ji = j as isize;
         let (oj, ojm) = ((j + 1) * sn + 1, j * sn + 1);
-        face_states(
+        face_fluxes(
+            ctx,
             1,
-            ctx.w,
             rows_of(&s.wh, ojm),
             rows_of(&s.sy, ojm),
-            rows_at(ctx.wp, grid.pidx(0, ji - 1, mi)),
             rows_of(&s.wh, oj),
             rows_of(&s.sy, oj),
-            rows_at(ctx.wp, grid.pidx(0, ji, mi)),
-            wl,
-            wr,
-            nx,
+            rows_mut(fc, 0, nx),
         );
-        solve(ctx, 1, wl, wr, rows_mut(fc, 0, nx));
         if j >= 1 {
             let r = j - 1;
             let or = (r + 1) * sn;
-            let br = grid.pidx(-1, r as isize, mi);
-            face_states(
+            face_fluxes(
+                ctx,
                 0,
-                ctx.w,
                 rows_of(&s.wh, or),
                 rows_of(&s.sx, or),
-                rows_at(ctx.wp, br),
                 rows_of(&s.wh, or + 1),
                 rows_of(&s.sx, or + 1),
-                rows_at(ctx.wp, br + 1),
-                wl,
-                wr,
-                nx + 1,
+                rows_mut(fx, 0, nx + 1),
             );
-            solve(ctx, 0, wl, wr, rows_mut(fx, 0, nx + 1));
             let idy = grid.axes[1].inv_dx_padded[r + NGHOST];
             let c0 = grid.idx(0, r, m);
             for gv in 0..NVAR {
@@ -1077,20 +1044,13 @@ fn chunk_kernel(
     k0: usize,
     k1: usize,
 ) {
-    let ChunkScratch {
-        slab,
-        fz,
-        fy,
-        fx,
-        wl,
-        wr,
-    } = cs;
+    let ChunkScratch { slab, fz, fy, fx } = cs;
     let (k0, k1) = (k0 as isize, k1 as isize);
     for kk in (k0 - 1)..=k1 {
         let cur = kk.rem_euclid(2) as usize;
         predict_slab(ctx, g, hancock, &mut slab[cur], kk);
         if kk >= k0 {
-            z_plane(ctx, &slab[1 - cur], &slab[cur], kk, &mut fz[cur], wl, wr);
+            z_plane(ctx, &slab[1 - cur], &slab[cur], &mut fz[cur]);
         }
         if kk > k0 {
             let (lo, hi) = if cur == 0 {
@@ -1100,17 +1060,7 @@ fn chunk_kernel(
                 let (a, b) = fz.split_at_mut(1);
                 (&a[0], &b[0])
             };
-            update_slab(
-                ctx,
-                &slab[1 - cur],
-                lo,
-                hi,
-                (kk - 1) as usize,
-                fy,
-                fx,
-                wl,
-                wr,
-            );
+            update_slab(ctx, &slab[1 - cur], lo, hi, (kk - 1) as usize, fy, fx);
         }
     }
 }
@@ -1358,5 +1308,58 @@ mod avx2 {
         k1: usize,
     ) {
         super::chunk_kernel(ctx, g, hancock, cs, k0, k1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The cell-wise test gives exactly the verdict of forming the six face values.
+        #[test]
+        fn faces_positive_matches_the_face_values(
+            rho in -1.0f64..2.0, p in -1.0f64..2.0,
+            sr in proptest::array::uniform3(-4.0f64..4.0),
+            sp in proptest::array::uniform3(-4.0f64..4.0),
+        ) {
+            let direct = (0..3).all(|d| {
+                rho + 0.5 * sr[d] > 0.0
+                    && rho - 0.5 * sr[d] > 0.0
+                    && p + 0.5 * sp[d] > 0.0
+                    && p - 0.5 * sp[d] > 0.0
+            });
+            prop_assert_eq!(faces_positive(rho, p, sr, sp), direct);
+        }
+    }
+
+    #[test]
+    fn faces_positive_rejects_nan() {
+        assert!(!faces_positive(1.0, 1.0, [f64::NAN, 0.0, 0.0], [0.0; 3]));
+        assert!(!faces_positive(1.0, f64::NAN, [0.0; 3], [0.0; 3]));
+        assert!(!faces_positive(1.0, 1.0, [0.0; 3], [0.0, 0.0, f64::NAN]));
+    }
+
+    /// A row of three cells where only the middle one has a face with negative pressure
+    /// (its z slope is too steep): that cell, and only it, goes first order.
+    #[test]
+    fn only_cells_with_a_bad_face_go_first_order() {
+        let n = 3;
+        let arr = |x: f64| -> [Vec<f64>; NVAR] { std::array::from_fn(|_| vec![x; n]) };
+        let mut wh = arr(1.0);
+        let (mut sx, mut sy, mut sz) = (arr(0.1), arr(-0.2), arr(0.3));
+        sz[4][1] = 2.5; // p - 0.5 * 2.5 < 0 at the middle cell's lower z face
+        assert_eq!(count_bad_faces(&wh, [&sx, &sy, &sz], 0, n), 1);
+        let c: [Vec<f64>; NVAR] = std::array::from_fn(|v| vec![2.0 + v as f64; n]);
+        let cr: [&[f64]; NVAR] = std::array::from_fn(|v| &c[v][..]);
+        first_order_where_bad(cr, &mut wh, [&mut sx, &mut sy, &mut sz], 0, n);
+        for v in 0..NVAR {
+            assert_eq!(wh[v], vec![1.0, 2.0 + v as f64, 1.0]);
+            assert_eq!(sx[v], vec![0.1, 0.0, 0.1]);
+            assert_eq!(sy[v], vec![-0.2, 0.0, -0.2]);
+            assert_eq!(sz[v], vec![0.3, 0.0, 0.3]);
+        }
+        assert_eq!(count_bad_faces(&wh, [&sx, &sy, &sz], 0, n), 0);
     }
 }

@@ -39,26 +39,46 @@ pub fn thornber(gamma: f64, l: &mut [f64; NVAR], r: &mut [f64; NVAR]) {
     }
 }
 
+/// The face states of one face from the reconstruction: left `lh + ls / 2`, right
+/// `rh - rs / 2`, minus the grid velocity `wv` (local order, zero for `rho` and `p`).
+#[inline(always)]
+fn states(
+    lh: &[&[f64]; NVAR],
+    ls: &[&[f64]; NVAR],
+    rh: &[&[f64]; NVAR],
+    rs: &[&[f64]; NVAR],
+    wv: [f64; NVAR],
+    i: usize,
+) -> ([f64; NVAR], [f64; NVAR]) {
+    let l = std::array::from_fn(|v| (lh[v][i] + 0.5 * ls[v][i]) - wv[v]);
+    let r = std::array::from_fn(|v| (rh[v][i] - 0.5 * rs[v][i]) - wv[v]);
+    (l, r)
+}
+
 #[inline(always)]
 fn row_impl<S: FaceSolver, const LM: bool>(
     gamma: f64,
     w: [f64; 3],
-    l: [&[f64]; NVAR],
-    r: [&[f64]; NVAR],
+    rec: Reconstruction<'_>,
     f: [&mut [f64]; NVAR],
 ) {
     let [f0, f1, f2, f3, f4] = f;
     let n = f0.len();
     let (f1, f2, f3, f4) = (&mut f1[..n], &mut f2[..n], &mut f3[..n], &mut f4[..n]);
-    let l: [&[f64]; NVAR] = std::array::from_fn(|v| &l[v][..n]);
-    let r: [&[f64]; NVAR] = std::array::from_fn(|v| &r[v][..n]);
+    fn cut<'a>(a: [&'a [f64]; NVAR], n: usize) -> [&'a [f64]; NVAR] {
+        a.map(|x| &x[..n])
+    }
+    let (lh, ls, rh, rs) = (
+        cut(rec.lh, n),
+        cut(rec.ls, n),
+        cut(rec.rh, n),
+        cut(rec.rs, n),
+    );
+    let wv = [0.0, w[0], w[1], w[2], 0.0];
     let w2h = 0.5 * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
     for i in 0..n {
-        let fl = S::face::<LM>(
-            gamma,
-            [l[0][i], l[1][i], l[2][i], l[3][i], l[4][i]],
-            [r[0][i], r[1][i], r[2][i], r[3][i], r[4][i]],
-        );
+        let (l, r) = states(&lh, &ls, &rh, &rs, wv, i);
+        let fl = S::face::<LM>(gamma, l, r);
         f0[i] = fl[0];
         f1[i] = fl[1] + w[0] * fl[0];
         f2[i] = fl[2] + w[1] * fl[0];
@@ -67,26 +87,41 @@ fn row_impl<S: FaceSolver, const LM: bool>(
     }
 }
 
-/// ALE fluxes of the inertial conserved variables (local order) for a row of faces.
-/// `w` is the grid velocity in the local frame `[w_n, w_t1, w_t2]`.
+/// A row of faces as the reconstruction gives them, in local order (see the module docs),
+/// with inertial velocities: the left cells' centre values `lh` and slopes `ls`, the right
+/// cells' `rh` and `rs`. The face states are `lh + ls / 2` and `rh - rs / 2`; forming them
+/// inside the flux loop saves writing and reading them back.
+#[derive(Clone, Copy)]
+pub struct Reconstruction<'a> {
+    /// Left cells' values.
+    pub lh: [&'a [f64]; NVAR],
+    /// Left cells' slopes.
+    pub ls: [&'a [f64]; NVAR],
+    /// Right cells' values.
+    pub rh: [&'a [f64]; NVAR],
+    /// Right cells' slopes.
+    pub rs: [&'a [f64]; NVAR],
+}
+
+/// ALE fluxes of the inertial conserved variables (local order) for a row of faces from
+/// their reconstruction. `w` is the grid velocity in the local frame `[w_n, w_t1, w_t2]`.
 #[inline(always)]
 pub fn flux_row(
     solver: RiemannSolver,
     low_mach: LowMachFix,
     gamma: f64,
     w: [f64; 3],
-    l: [&[f64]; NVAR],
-    r: [&[f64]; NVAR],
+    rec: Reconstruction<'_>,
     f: [&mut [f64]; NVAR],
 ) {
     match (solver, low_mach) {
-        (RiemannSolver::Hllc, LowMachFix::None) => row_impl::<hllc::Hllc, false>(gamma, w, l, r, f),
+        (RiemannSolver::Hllc, LowMachFix::None) => row_impl::<hllc::Hllc, false>(gamma, w, rec, f),
         (RiemannSolver::Hllc, LowMachFix::Thornber) => {
-            row_impl::<hllc::Hllc, true>(gamma, w, l, r, f)
+            row_impl::<hllc::Hllc, true>(gamma, w, rec, f)
         }
-        (RiemannSolver::Hlle, LowMachFix::None) => row_impl::<hlle::Hlle, false>(gamma, w, l, r, f),
+        (RiemannSolver::Hlle, LowMachFix::None) => row_impl::<hlle::Hlle, false>(gamma, w, rec, f),
         (RiemannSolver::Hlle, LowMachFix::Thornber) => {
-            row_impl::<hlle::Hlle, true>(gamma, w, l, r, f)
+            row_impl::<hlle::Hlle, true>(gamma, w, rec, f)
         }
     }
 }
