@@ -911,7 +911,7 @@ fn face_fluxes(
     out: [&mut [f64]; NVAR],
 ) {
     let pm = perm(d);
-    fn permuted<'a>(pm: [usize; NVAR], a: [&'a [f64]; NVAR]) -> [&'a [f64]; NVAR] {
+    fn permuted(pm: [usize; NVAR], a: [&[f64]; NVAR]) -> [&[f64]; NVAR] {
         std::array::from_fn(|v| a[pm[v]])
     }
     let loc = |a| permuted(pm, a);

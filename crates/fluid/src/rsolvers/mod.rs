@@ -65,7 +65,7 @@ fn row_impl<S: FaceSolver, const LM: bool>(
     let [f0, f1, f2, f3, f4] = f;
     let n = f0.len();
     let (f1, f2, f3, f4) = (&mut f1[..n], &mut f2[..n], &mut f3[..n], &mut f4[..n]);
-    fn cut<'a>(a: [&'a [f64]; NVAR], n: usize) -> [&'a [f64]; NVAR] {
+    fn cut(a: [&[f64]; NVAR], n: usize) -> [&[f64]; NVAR] {
         a.map(|x| &x[..n])
     }
     let (lh, ls, rh, rs) = (
