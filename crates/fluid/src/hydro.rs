@@ -19,14 +19,19 @@
 //! Why MUSCL-Hancock and not SSP-RK2: both are second order with the same reconstruction,
 //! but MUSCL-Hancock needs one reconstruction and one Riemann solve per face per step where
 //! SSP-RK2 needs two, at the same CFL number (0.8 in the sum-over-axes measure used here).
-//! Measured on the blast problem (64^3, 20 steps, 1 thread, per CPU second on a loaded
-//! 2-core AMD EPYC): MUSCL-Hancock 5.9 M cell-updates/s, SSP-RK2 3.05 M, so MUSCL-Hancock
-//! is 1.9x faster per step, and it needs 40 bytes/cell less. SSP-RK2 stays available
+//! Measured on the blast problem (64^3, 20 steps, 1 thread, 2-core AMD EPYC, 2026-12-13):
+//! MUSCL-Hancock 7.4 M cell-updates/s, SSP-RK2 3.8 M, so MUSCL-Hancock is 2.0x faster per
+//! step, and it needs 40 bytes/cell less. SSP-RK2 stays available
 //! (`integrator = "ssp_rk2"`) as a cross-check.
 //!
 //! # Positivity
-//! A predicted cell state with `rho <= 0` or `p <= 0` falls back to `W^n`, and a face state
-//! with `rho <= 0` or `p <= 0` falls back to the cell's `W^n` (first order in that cell's face).
+//! A predicted cell state with `rho <= 0` or `p <= 0` falls back to `W^n`. A cell any of whose
+//! six face states `W^{n+1/2} -+ s_d W / 2` has `rho <= 0` or `p <= 0` goes first order: its
+//! predicted state and all its face states become `W^n` (slopes zeroed). The check is one
+//! vectorised count per row; only a row with such a cell takes the scalar fix-up. (The van Leer
+//! slopes alone keep `W^n -+ s / 2` between the neighbours' values, so only the predictor can
+//! make a face state non-positive.) Doing this per cell, rather than per face in the flux loop,
+//! lets the face states be formed inside the Riemann-solver loop without reading `W^n` there.
 //! With the Einfeldt wave speeds the first-order HLLC/HLLE update is positivity preserving
 //! under the CFL condition, so the fallback keeps the 123 problem and strong blasts positive.
 //!
@@ -35,7 +40,8 @@
 //! of every cell along x, y, z and the predicted state go into a rolling slab buffer (each
 //! cell's slopes are computed once per step); the plane of z faces below the slab is solved;
 //! then the x and y faces of the previous slab are solved row by row and the slab is
-//! updated with the x, y and z flux differences in one expression. Face data live in small
+//! updated with the x, y and z flux differences in one expression. The face states are formed
+//! inside the Riemann-solver loop from the slab buffer (never stored); fluxes live in small
 //! per-chunk scratch rows and planes. Every cell is written by one task with a fixed order of
 //! operations and all reductions are done per slab and combined in slab order; the chunk
 //! size does not depend on the thread count (a z-face plane at a chunk boundary is solved
@@ -122,6 +128,8 @@ struct SlabStats {
     min_p: f64,
     bad: usize,
     first: Option<(usize, CellFault, f64, f64)>,
+    /// Volume integrals of the conserved variables over the slab (checks pass only).
+    sums: [f64; NVAR],
 }
 
 impl Default for SlabStats {
@@ -132,6 +140,7 @@ impl Default for SlabStats {
             min_p: f64::INFINITY,
             bad: 0,
             first: None,
+            sums: [0.0; NVAR],
         }
     }
 }
@@ -192,6 +201,10 @@ pub struct Fluid {
     sources: Sources,
     ambient: Ambient,
     work: Workspace,
+    /// Diagnostics of the current state, gathered by the last step's checks pass (in the
+    /// same order as [`Fluid::diagnostics`] computes them, so bit-identical); cleared when
+    /// the state is handed out mutably.
+    diag: Option<Diagnostics>,
 }
 
 impl Fluid {
@@ -235,6 +248,7 @@ impl Fluid {
             sources: Sources::new(n),
             ambient,
             work,
+            diag: None,
         })
     }
 
@@ -261,12 +275,14 @@ impl Fluid {
     /// The state, for setting initial conditions or restoring a checkpoint (the dimensions
     /// and `gamma` must stay those of this solver).
     pub fn state_mut(&mut self) -> &mut State {
+        self.diag = None;
         &mut self.state
     }
 
     /// Replace the state (checkpoint restore). Panics if the sizes do not match the grid.
     pub fn set_state(&mut self, s: State) {
         assert!(s.u.iter().all(|a| a.len() == self.grid.n_cells()));
+        self.diag = None;
         self.state = s;
     }
 
@@ -350,7 +366,16 @@ impl Fluid {
     }
 
     /// Totals and extremes, summed per z-slab and then in slab order (thread-independent).
+    /// After a step this is the copy its checks pass gathered (no extra pass over the grid).
     pub fn diagnostics(&self) -> Diagnostics {
+        if let Some(d) = self.diag {
+            return d;
+        }
+        self.compute_diagnostics()
+    }
+
+    /// [`Fluid::diagnostics`] by a pass over the state.
+    pub fn compute_diagnostics(&self) -> Diagnostics {
         let g = &self.grid;
         let [nx, ny, nz] = g.dims();
         let gamma = self.params.gamma;
@@ -367,8 +392,9 @@ impl Fluid {
                             a[v] += u[v][c] * vol;
                         }
                         let q = cons_to_prim(gamma, std::array::from_fn(|v| u[v][c]));
-                        a[5] = a[5].min(q[0]);
-                        a[6] = a[6].min(q[4]);
+                        // The rule of the checks pass (NaN never becomes the minimum).
+                        a[5] = if q[0] < a[5] { q[0] } else { a[5] };
+                        a[6] = if q[4] < a[6] { q[4] } else { a[6] };
                     }
                 }
                 a
@@ -460,6 +486,13 @@ impl Fluid {
         }
         let hancock = integ == Integrator::MusclHancock;
         let st = self.final_pass(dt, hancock, hancock, true);
+        self.diag = Some(Diagnostics {
+            mass_kg: st.sums[0],
+            momentum_kgmps: [st.sums[1], st.sums[2], st.sums[3]],
+            energy_j: st.sums[4],
+            min_rho: st.min_rho,
+            min_p: st.min_p,
+        });
         self.state.t_s += dt;
         for d in 0..3 {
             self.state.origin_m[d] += w[d] * dt;
@@ -589,6 +622,9 @@ impl Fluid {
             t.bad += s.bad;
             if t.first.is_none() {
                 t.first = s.first;
+            }
+            for v in 0..NVAR {
+                t.sums[v] += s.sums[v];
             }
         }
         t
@@ -1238,6 +1274,18 @@ fn final_slab(
                 st.min_rho
             };
             st.min_p = if tp[i] < st.min_p { tp[i] } else { st.min_p };
+        }
+        // Volume integrals in the order of `Fluid::compute_diagnostics` (bit-identical).
+        let (wx, wy, wz) = (
+            &grid.axes[0].widths,
+            grid.axes[1].widths[j],
+            grid.axes[2].widths[k],
+        );
+        for i in 0..nx {
+            let vol = wx[i] * wy * wz;
+            for v in 0..NVAR {
+                st.sums[v] += uu[v][i] * vol;
+            }
         }
         if nbad > 0 {
             st.bad += nbad;

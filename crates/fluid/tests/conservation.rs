@@ -86,3 +86,40 @@ fn momentum_sources_deposit_exactly_the_impulse() {
     // Zero power: energy changes only by round-off.
     assert!(((d.energy_j - e0) / e0).abs() < 1e-12);
 }
+
+#[test]
+fn diagnostics_gathered_by_the_step_equal_a_fresh_pass() {
+    // Uniform and stretched grids, with and without gravity: the copy the step's checks pass
+    // gathers is bit-identical to recomputing it, and mutable access drops it.
+    for stretched in [false, true] {
+        let mut params = Params {
+            cells: Cells::Each([14, 12, 10]),
+            boundaries: Some(Boundaries::all(Boundary::Periodic)),
+            gravity_mps2: [0.0, 0.0, -9.81],
+            ..Params::default()
+        };
+        if stretched {
+            params.boundaries = Some(Boundaries::all(Boundary::SlipWall));
+            params.stretch = Some(paradyn_fluid::Stretch {
+                ratio: 1.1,
+                uniform_cells: [6, 6, 4],
+            });
+        }
+        let prob = Problem::Blast(BlastProblem {
+            rho: 1.0,
+            p_ambient: 0.1,
+            p_blast: 10.0,
+            radius_m: 0.2,
+            steps: Some(5),
+            t_end_s: None,
+        });
+        let mut s = setup(&params, &prob).unwrap();
+        s.run(0, |_, _| Flow::Continue);
+        let (cached, fresh) = (s.fluid.diagnostics(), s.fluid.compute_diagnostics());
+        assert_eq!(cached, fresh, "stretched = {stretched}");
+        assert!(cached.mass_kg > 0.0);
+        s.fluid.state_mut().u[0][0] *= 2.0;
+        assert_eq!(s.fluid.diagnostics(), s.fluid.compute_diagnostics());
+        assert!(s.fluid.diagnostics().mass_kg > fresh.mass_kg);
+    }
+}
