@@ -41,6 +41,10 @@ struct Common {
 enum Command {
     /// Table-driven 9DOF drop from release to landing (the main job).
     Drop(Common),
+    /// Canopy inflation from the folded cone, fully coupled (canopy FEM, fluid, penalty).
+    Inflate(Common),
+    /// Canopy drag and moment coefficients against angle of attack from coupled runs.
+    Coeffs(Common),
     /// Fluid-only verification problem (Riemann, blast, vortex, uniform stream).
     Fluid(Common),
     /// Generate the DGB canopy meshes (reference, inflated, folded) as VTK and Gmsh.
@@ -75,6 +79,10 @@ fn main() -> ExitCode {
     };
     let code = match cli.command {
         Command::Drop(c) => run_scenario::<paradyn_sim::drop::DropScenario>("drop", &c),
+        Command::Inflate(c) => {
+            run_scenario::<paradyn_sim::inflate_cmd::InflateScenario>("inflate", &c)
+        }
+        Command::Coeffs(c) => run_scenario::<paradyn_sim::coeffs_cmd::CoeffsScenario>("coeffs", &c),
         Command::Fluid(c) => run_scenario::<paradyn_sim::fluid_cmd::FluidScenario>("fluid", &c),
         Command::Mesh(c) => run_scenario::<paradyn_sim::mesh_cmd::MeshScenario>("mesh", &c),
         Command::Stability(c) => {

@@ -49,7 +49,7 @@ pub mod porosity;
 
 pub use loads::{coefficients, integrate, integrate_loads, Coefficients, ForceMoment, Reference};
 pub use penalty::{
-    penalty_pressure, CouplingReport, NodeGeometry, Params, Penalty, Points, Sides, State,
+    penalty_pressure, CouplingReport, Deposit, NodeGeometry, Params, Penalty, Points, Sides, State,
     Workspace,
 };
 pub use porosity::{ergun_per_thickness, Law, Porosity};

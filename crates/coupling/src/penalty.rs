@@ -61,11 +61,26 @@
 //! `v_{n-1/2}` with positions `x_n`: passing them lags the structure velocity by half a step,
 //! which is what is available before the structural step.
 //!
+//! # Transfer to the fluid
+//! [`Deposit::Trilinear`] (default): each point's reaction `-F` goes to the eight cells its
+//! velocity was interpolated from, with the same trilinear weights (the adjoint of the
+//! sampling), all at the sampled velocity for the power. [`Deposit::Cell`]: all of it into
+//! the containing cell.
+//!
+//! # Free edges (a known limitation)
+//! Where a membrane edge lies inside a fluid cell (the skirt, the vent, the gap edges, a
+//! disc's rim), the smeared flow around the edge cannot be stopped at the edge nodes, whose
+//! penetration then grows until their penalty pressure is tens of times the dynamic pressure.
+//! On a flat disc (tests/disc_drag.rs) the interior nodes carry about the stagnation pressure
+//! but the rim ring carries about half the drag, and `C_D` comes out 2.8 at 24 cells across
+//! four diameters (1.17 measured in experiments), falling with resolution. See docs/fsi.md.
+//!
 //! # Determinism
 //! Per-point work (sampling, penetration update, force) runs in parallel, each point writing
-//! only its own slots. Points are then binned by fluid cell (a sort on `(cell, point)`, unique
-//! keys) and deposited serially in that order with [`paradyn_fluid::Sources::add_force`]:
-//! the sources do not depend on the thread count. Structure forces are added per node in
+//! only its own slots. The reactions are then deposited serially, in point order
+//! ([`Deposit::Trilinear`]) or binned by fluid cell (a sort on `(cell, point)`, unique keys,
+//! [`Deposit::Cell`]), with [`paradyn_fluid::Sources::add_force`]: the sources do not depend on
+//! the thread count. Structure forces are added per node in
 //! point order. `couple` does not allocate after the first call with a given point count.
 
 use paradyn_canopy::Loads;
@@ -89,6 +104,19 @@ pub enum Sides {
     Both,
 }
 
+/// How the reaction forces reach the fluid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Deposit {
+    /// With the trilinear weights of the velocity sampling (the adjoint of the
+    /// interpolation; default). The flow at a coupling point is then stopped by forces on the
+    /// same cells it is sampled from.
+    #[default]
+    Trilinear,
+    /// All into the cell containing the point.
+    Cell,
+}
+
 /// The `[coupling]` section. Each field's default is in its doc.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -106,6 +134,8 @@ pub struct Params {
     /// Air viscosity for the Ergun law, Pa s. Default 1.81e-5 (air at 15 degC; the fluid
     /// solver may itself be inviscid).
     pub air_viscosity_pa_s: f64,
+    /// How the reaction forces are spread over the fluid cells. Default `trilinear`.
+    pub deposit: Deposit,
 }
 
 impl Default for Params {
@@ -116,6 +146,7 @@ impl Default for Params {
             sides: Sides::Inner,
             porosity: Porosity::default(),
             air_viscosity_pa_s: 1.81e-5,
+            deposit: Deposit::Trilinear,
         }
     }
 }
@@ -154,6 +185,7 @@ pub struct Workspace {
     stiff: Vec<f64>,
     status: Vec<u8>,
     order: Vec<u32>,
+    corners: Vec<[(u32, f64); 8]>,
 }
 
 impl Workspace {
@@ -164,6 +196,7 @@ impl Workspace {
             self.vf.resize(n, [0.0; 3]);
             self.stiff.resize(n, 0.0);
             self.status.resize(n, ST_SKIP);
+            self.corners.resize(n, [(0, 0.0); 8]);
             self.order = Vec::with_capacity(n);
         }
     }
@@ -433,65 +466,75 @@ impl Penalty {
             .zip(w.vf.par_iter_mut())
             .zip(w.stiff.par_iter_mut())
             .zip(w.status.par_iter_mut())
+            .zip(w.corners.par_iter_mut())
             .enumerate()
-            .for_each(|(i, (((((d, cell), force), vf), stiff), status))| {
-                *cell = NO_CELL;
-                *force = [0.0; 3];
-                *vf = [0.0; 3];
-                *stiff = 0.0;
-                let area = pts.areas[i];
-                if area == 0.0 {
-                    *status = ST_SKIP;
-                    return;
-                }
-                let x = [pts.x[i], pts.y[i], pts.z[i]];
-                let vs = [pts.vx[i], pts.vy[i], pts.vz[i]];
-                let nn = pts.normals[i];
-                let finite = x
-                    .iter()
-                    .chain(vs.iter())
-                    .chain(nn.iter())
-                    .all(|v| v.is_finite())
-                    && area.is_finite()
-                    && d.is_finite();
-                if !finite {
-                    *status = ST_NON_FINITE;
-                    return;
-                }
-                let local = [x[0] - origin[0], x[1] - origin[1], x[2] - origin[2]];
-                let (Some(ijk), Some(smp)) = (
-                    grid.cell_of_local(local),
-                    paradyn_fluid::sample(grid, fstate, Vec3::new(x[0], x[1], x[2])),
-                ) else {
-                    *status = ST_OUTSIDE;
-                    *d = 0.0;
-                    return;
-                };
-                let vol = grid.volume(ijk[0], ijk[1], ijk[2]);
-                let bulk = gamma * smp.p;
-                let k_per_a = prm.penalty_factor * bulk * area / vol;
-                let v_f = smp.velocity;
-                let wn =
-                    (vs[0] - v_f[0]) * nn[0] + (vs[1] - v_f[1]) * nn[1] + (vs[2] - v_f[2]) * nn[2];
-                let law = if rho_dep {
-                    prm.porosity.law(mu, smp.rho)
-                } else {
-                    law0
-                };
-                let damp = prm.damping * smp.rho * (bulk / smp.rho).sqrt();
-                let (d1, p) = penalty_pressure(*d, wn, dt, k_per_a, law, damp, prm.sides);
-                let f = [p * area * nn[0], p * area * nn[1], p * area * nn[2]];
-                if !(d1.is_finite() && f.iter().all(|v| v.is_finite()) && k_per_a.is_finite()) {
-                    *status = ST_NON_FINITE;
-                    return;
-                }
-                *d = d1;
-                *force = f;
-                *vf = v_f;
-                *stiff = k_per_a * area;
-                *cell = grid.idx(ijk[0], ijk[1], ijk[2]) as u32;
-                *status = ST_OK;
-            });
+            .for_each(
+                |(i, ((((((d, cell), force), vf), stiff), status), corners))| {
+                    *cell = NO_CELL;
+                    *force = [0.0; 3];
+                    *vf = [0.0; 3];
+                    *stiff = 0.0;
+                    let area = pts.areas[i];
+                    if area == 0.0 {
+                        *status = ST_SKIP;
+                        return;
+                    }
+                    let x = [pts.x[i], pts.y[i], pts.z[i]];
+                    let vs = [pts.vx[i], pts.vy[i], pts.vz[i]];
+                    let nn = pts.normals[i];
+                    let finite = x
+                        .iter()
+                        .chain(vs.iter())
+                        .chain(nn.iter())
+                        .all(|v| v.is_finite())
+                        && area.is_finite()
+                        && d.is_finite();
+                    if !finite {
+                        *status = ST_NON_FINITE;
+                        return;
+                    }
+                    let local = [x[0] - origin[0], x[1] - origin[1], x[2] - origin[2]];
+                    let Some(ijk) = grid.cell_of_local(local) else {
+                        *status = ST_OUTSIDE;
+                        *d = 0.0;
+                        return;
+                    };
+                    let (Some(smp), Some(tri)) = (
+                        paradyn_fluid::sample(grid, fstate, Vec3::new(x[0], x[1], x[2])),
+                        paradyn_fluid::trilinear_cells(grid, local),
+                    ) else {
+                        *status = ST_OUTSIDE;
+                        *d = 0.0;
+                        return;
+                    };
+                    let vol = grid.volume(ijk[0], ijk[1], ijk[2]);
+                    let bulk = gamma * smp.p;
+                    let k_per_a = prm.penalty_factor * bulk * area / vol;
+                    let v_f = smp.velocity;
+                    let wn = (vs[0] - v_f[0]) * nn[0]
+                        + (vs[1] - v_f[1]) * nn[1]
+                        + (vs[2] - v_f[2]) * nn[2];
+                    let law = if rho_dep {
+                        prm.porosity.law(mu, smp.rho)
+                    } else {
+                        law0
+                    };
+                    let damp = prm.damping * smp.rho * (bulk / smp.rho).sqrt();
+                    let (d1, p) = penalty_pressure(*d, wn, dt, k_per_a, law, damp, prm.sides);
+                    let f = [p * area * nn[0], p * area * nn[1], p * area * nn[2]];
+                    if !(d1.is_finite() && f.iter().all(|v| v.is_finite()) && k_per_a.is_finite()) {
+                        *status = ST_NON_FINITE;
+                        return;
+                    }
+                    *d = d1;
+                    *force = f;
+                    *vf = v_f;
+                    *stiff = k_per_a * area;
+                    *cell = grid.idx(ijk[0], ijk[1], ijk[2]) as u32;
+                    *corners = tri.map(|(k, wgt)| (k as u32, wgt));
+                    *status = ST_OK;
+                },
+            );
 
         let mut rep = CouplingReport::default();
         // Structure side, in point order.
@@ -523,6 +566,27 @@ impl Penalty {
                 }
                 _ => {}
             }
+        }
+        if prm.deposit == Deposit::Trilinear {
+            // Fluid side: each point's reaction with the sampling weights, in point order.
+            let src = fluid.sources_mut();
+            for i in 0..n {
+                if w.status[i] != ST_OK || w.force[i] == [0.0; 3] {
+                    continue;
+                }
+                let f = w.force[i];
+                let v = w.vf[i];
+                for (c, wgt) in w.corners[i] {
+                    if wgt != 0.0 {
+                        src.add_force(c as usize, [-wgt * f[0], -wgt * f[1], -wgt * f[2]], v);
+                    }
+                }
+                for d in 0..3 {
+                    rep.force_on_fluid_n[d] -= f[d];
+                }
+                rep.power_to_fluid_w -= f[0] * v[0] + f[1] * v[1] + f[2] * v[2];
+            }
+            return rep;
         }
         // Fluid side: bin by cell, then deposit in (cell, point) order.
         w.order.clear();

@@ -642,17 +642,18 @@ fn detect_avx2() -> bool {
     }
 }
 
-/// Trilinear sample of `state` on `grid` at a world point (see [`Fluid::sample`]).
-pub fn sample(grid: &Grid, state: &State, point: Vec3) -> Option<Sample> {
-    let o = state.origin_m;
-    let x = [point.x - o[0], point.y - o[1], point.z - o[2]];
+/// The eight cells and weights of trilinear interpolation between cell centres at a point
+/// in grid-local coordinates (`world - origin`), as [`sample`] uses them: `(flat index,
+/// weight)`, weights summing to 1, constant in the half cell next to the boundary (clamped
+/// corners repeat a cell). `None` outside the domain. Depositing a force with the same
+/// weights makes the transfer the adjoint of the sampling (the coupling does this).
+pub fn trilinear_cells(grid: &Grid, local: [f64; 3]) -> Option<[(usize, f64); 8]> {
     let mut br = [(0usize, 0.0f64); 3];
     for d in 0..3 {
-        br[d] = grid.axes[d].centre_bracket(x[d])?;
+        br[d] = grid.axes[d].centre_bracket(local[d])?;
     }
     let dims = grid.dims();
-    let mut acc = [0.0; NVAR];
-    for corner in 0..8 {
+    Some(std::array::from_fn(|corner| {
         let mut wgt = 1.0;
         let mut ijk = [0usize; 3];
         for d in 0..3 {
@@ -661,10 +662,20 @@ pub fn sample(grid: &Grid, state: &State, point: Vec3) -> Option<Sample> {
             ijk[d] = if hi { (i + 1).min(dims[d] - 1) } else { i };
             wgt *= if hi { t } else { 1.0 - t };
         }
+        (grid.idx(ijk[0], ijk[1], ijk[2]), wgt)
+    }))
+}
+
+/// Trilinear sample of `state` on `grid` at a world point (see [`Fluid::sample`]).
+pub fn sample(grid: &Grid, state: &State, point: Vec3) -> Option<Sample> {
+    let o = state.origin_m;
+    let cells = trilinear_cells(grid, [point.x - o[0], point.y - o[1], point.z - o[2]])?;
+    let mut acc = [0.0; NVAR];
+    for (c, wgt) in cells {
         if wgt == 0.0 {
             continue;
         }
-        let q = state.prim(grid.idx(ijk[0], ijk[1], ijk[2]));
+        let q = state.prim(c);
         for v in 0..NVAR {
             acc[v] += wgt * q[v];
         }

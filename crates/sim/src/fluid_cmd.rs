@@ -99,7 +99,7 @@ struct DiagMsg {
 /// The fluid scenario.
 pub struct FluidScenario;
 
-fn write_snapshot(
+pub(crate) fn write_snapshot(
     ctx: &RunContext,
     fluid: &Fluid,
     k: usize,

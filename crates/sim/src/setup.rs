@@ -40,6 +40,12 @@ pub struct Config {
     pub carp: paradyn_planning::CarpParams,
     /// `paradyn dispersion`: runs, seed, input distributions.
     pub dispersion: paradyn_planning::DispersionParams,
+    /// Coupled (FSI) runs: the fluid box, its solver, the coupling.
+    pub fsi: crate::fsi::FsiParams,
+    /// `paradyn inflate`: line-stretch state, payload mode, duration.
+    pub inflate: crate::inflate_cmd::InflateParams,
+    /// `paradyn coeffs`: angles of attack, speed, averaging window.
+    pub coeffs: crate::coeffs_cmd::CoeffsParams,
 }
 
 /// Config section `mesh` (the `paradyn mesh` command).
@@ -81,6 +87,9 @@ impl Validate for Config {
         if self.output.mcap_every == 0 {
             return Err(InputError::new("output.mcap_every", "must be at least 1"));
         }
+        self.fsi.validate()?;
+        self.inflate.validate()?;
+        self.coeffs.validate()?;
         Ok(())
     }
 }

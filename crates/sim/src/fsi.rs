@@ -1,0 +1,415 @@
+//! The coupled canopy-air system: the paper's integration loop (its Fig. 3) for the canopy
+//! FEM, the ALE fluid grid and the penalty coupling, with the confluence point O either
+//! carried by a point-mass payload or moving at a prescribed velocity.
+//!
+//! # One coupled step
+//! 1. fluid step with grid velocity `w = V_O` (stable step from the CFL condition, capped by
+//!    `dt_max`); the grid origin and O move by `V_O dt` together, so O keeps its place in the
+//!    grid exactly;
+//! 2. coupling: node normals and areas from the current shape, penalty and porous forces at
+//!    every membrane node from the fluid sampled there; the opposite forces go into the
+//!    fluid's sources, applied in the next fluid step;
+//! 3. canopy: `ceil(dt / dt_structure)` equal substeps under those forces and gravity, O
+//!    prescribed (position along `V_O`, velocity `V_O`); lines subcycled inside
+//!    ([`paradyn_canopy::fem`]);
+//! 4. loads: the aerodynamic force and moment about O are the sums of the coupling forces on
+//!    the canopy; the line force on the payload is the mean force the structure exerted on O;
+//! 5. payload (`free` mode): `m dV_O/dt = m g + F_lines + F_drag`, the payload's own drag
+//!    `-q S_b C_x(0) v_hat` from its table; `fixed` mode keeps `V_O` (an infinite-mass
+//!    inflation, or a wind tunnel when the air moves instead);
+//! 6. the caller records (throttled).
+//!
+//! The canopy's mass lives only in the FEM; the payload is a point mass at O. This is the
+//! 3DOF payload variant of the loop: the full 9DOF model with FSI canopy loads is not wired
+//! (see docs/fsi.md).
+//!
+//! # The box
+//! The grid is a box around the canopy, centred on the O-apex axis of the starting shape, from
+//! `upstream_dc Dc` below the lowest canopy node to `downstream_dc Dc` above the highest
+//! (along the canopy axis, which is world z for the vertical start used here) and
+//! `lateral_dc Dc` wide. The suspension lines are outside the coupling (cables carry no
+//! coupling area). Far-field (characteristic) boundaries on every face with the ambient air at
+//! rest in the world (or the configured wind).
+
+use paradyn_canopy::{CanopyMesh, Loads, Shape, State, StepInput, Structure, Workspace};
+use paradyn_core::error::check;
+use paradyn_core::{InputError, Vec3};
+use paradyn_coupling::{CouplingReport, NodeGeometry, Penalty, Points};
+use paradyn_fluid::{Ambient, Cells, Fluid};
+use serde::{Deserialize, Serialize};
+
+use crate::setup::{Config, FlightInputs};
+
+/// Config section `fsi`: the fluid box, its solver and the coupling.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FsiParams {
+    /// Fluid solver (`length_m` and `lower_m` must stay unset: the box keys below set them).
+    /// Default: 48 x 48 x 56 cells, far field on every face, otherwise the solver defaults.
+    pub fluid: paradyn_fluid::Params,
+    /// Box width across the canopy axis, in Dc. Default 2.0.
+    pub lateral_dc: f64,
+    /// Box extent below the lowest canopy node (towards O, where the relative wind comes
+    /// from in descent), in Dc. Default 0.5.
+    pub upstream_dc: f64,
+    /// Box extent above the highest canopy node (the wake), in Dc. Default 1.0.
+    pub downstream_dc: f64,
+    /// Penalty coupling and fabric porosity. Default: the coupling crate's defaults with
+    /// `penalty_factor = 10` (see docs/fsi.md for why not LS-DYNA's 0.1).
+    pub coupling: paradyn_coupling::Params,
+    /// Record a row (CSV, MCAP) every n coupled steps. Default 10.
+    pub record_every_steps: usize,
+    /// Canopy VTK snapshots over the run (first and last included); 0 for none. Default 11.
+    pub canopy_snapshots: usize,
+    /// Fluid VTK ImageData snapshots over the run; 0 for none. Default 3.
+    pub fluid_snapshots: usize,
+}
+
+impl Default for FsiParams {
+    fn default() -> Self {
+        Self {
+            fluid: paradyn_fluid::Params {
+                cells: Cells::Each([48, 48, 56]),
+                ..paradyn_fluid::Params::default()
+            },
+            lateral_dc: 2.0,
+            upstream_dc: 0.5,
+            downstream_dc: 1.0,
+            coupling: paradyn_coupling::Params {
+                penalty_factor: 10.0,
+                ..paradyn_coupling::Params::default()
+            },
+            record_every_steps: 10,
+            canopy_snapshots: 11,
+            fluid_snapshots: 3,
+        }
+    }
+}
+
+impl FsiParams {
+    /// Check every key; errors name `fsi.<key>`.
+    pub fn validate(&self) -> Result<(), InputError> {
+        let w = |e: InputError| e.within("fsi");
+        if self.fluid.length_m.is_some() {
+            return Err(InputError::new(
+                "fsi.fluid.length_m",
+                "is set from fsi.lateral_dc, fsi.upstream_dc and fsi.downstream_dc; remove it",
+            ));
+        }
+        if self.fluid.lower_m.is_some() {
+            return Err(InputError::new(
+                "fsi.fluid.lower_m",
+                "is set from the box keys fsi.*_dc; remove it",
+            ));
+        }
+        if matches!(self.fluid.cells, Cells::Axis(_)) {
+            return Err(InputError::new(
+                "fsi.fluid.cells",
+                "must be three counts [nx, ny, nz]",
+            ));
+        }
+        self.fluid
+            .validate()
+            .map_err(|e| e.within("fluid").within("fsi"))?;
+        check::in_range("lateral_dc", self.lateral_dc, 1.0, 20.0).map_err(w)?;
+        check::in_range("upstream_dc", self.upstream_dc, 0.05, 20.0).map_err(w)?;
+        check::in_range("downstream_dc", self.downstream_dc, 0.05, 20.0).map_err(w)?;
+        self.coupling.validate()?;
+        if self.record_every_steps == 0 {
+            return Err(InputError::new(
+                "fsi.record_every_steps",
+                "must be at least 1",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// How O moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PayloadMode {
+    /// A point-mass payload at O (mass and drag from the `payload` section and its table).
+    #[default]
+    Free,
+    /// O moves at its initial velocity throughout (infinite mass / wind tunnel).
+    Fixed,
+}
+
+/// What one coupled step did.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct FsiStep {
+    /// Time at the end of the step, s.
+    pub t_s: f64,
+    /// Coupled step, s.
+    pub dt_s: f64,
+    /// Structural substeps in it.
+    pub substeps: usize,
+    /// Aerodynamic force on the canopy (sum of the coupling forces), N, world.
+    pub aero_force_n: [f64; 3],
+    /// Its moment about O, N m, world.
+    pub aero_moment_o_nm: [f64; 3],
+    /// Mean force of the lines on the payload at O over the step, N, world.
+    pub line_force_n: [f64; 3],
+    /// The coupling's report.
+    pub coupling: CouplingReport,
+    /// A fault: non-finite structure, fluid fault, non-finite coupling.
+    pub fault: Option<&'static str>,
+    /// The fluid's first faulty cell, if any.
+    pub fluid_problem: Option<paradyn_fluid::CellProblem>,
+    /// First non-finite structure node, if any.
+    pub structure_node: Option<usize>,
+}
+
+/// The coupled system.
+pub struct FsiSystem {
+    /// The canopy mesh (connectivity, node sets).
+    pub mesh: CanopyMesh,
+    /// The assembled structure.
+    pub structure: Structure,
+    /// Structure state (world frame).
+    pub state: State,
+    /// The fluid.
+    pub fluid: Fluid,
+    /// The coupling.
+    pub penalty: Penalty,
+    /// Position of O, m (world).
+    pub o_m: [f64; 3],
+    /// Velocity of O, m/s (world).
+    pub v_o_mps: [f64; 3],
+    /// How O moves.
+    pub mode: PayloadMode,
+    ws: Workspace,
+    loads: Loads,
+    geom: NodeGeometry,
+    gravity: [f64; 3],
+    payload_mass_kg: f64,
+    payload_drag_area_m2: f64,
+    started: bool,
+}
+
+/// Atmosphere at a geometric altitude as the fluid's ambient air with a wind.
+pub fn ambient_at(altitude_m: f64, wind_mps: [f64; 3]) -> Ambient {
+    let a = paradyn_flight::atmosphere::us76(altitude_m);
+    Ambient {
+        rho: a.density_kg_m3,
+        p: a.pressure_pa,
+        velocity: wind_mps,
+    }
+}
+
+/// The canopy nodes' (those with triangles) bounding box in mesh coordinates.
+fn canopy_extent(mesh: &CanopyMesh, shape: &Shape) -> ([f64; 3], [f64; 3]) {
+    let mut on = vec![false; shape.len()];
+    for t in &mesh.mesh.triangles {
+        for &v in t {
+            on[v as usize] = true;
+        }
+    }
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for (i, _) in on.iter().enumerate().filter(|(_, &b)| b) {
+        let p = shape.get(i);
+        for d in 0..3 {
+            lo[d] = lo[d].min(p[d]);
+            hi[d] = hi[d].max(p[d]);
+        }
+    }
+    (lo, hi)
+}
+
+impl FsiSystem {
+    /// Build the system with O at `o_m` moving at `v_o_mps` (world), the canopy in `shape`
+    /// (mesh coordinates, axis vertical: mesh axes are world axes) moving with O, the air at
+    /// `altitude_m` with `wind_mps`. `fixed_nodes` are held (they move with O at `V_O`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        cfg: &Config,
+        fsi: &FsiParams,
+        inputs: &FlightInputs,
+        mesh: CanopyMesh,
+        shape: &Shape,
+        o_m: [f64; 3],
+        v_o_mps: [f64; 3],
+        altitude_m: f64,
+        wind_mps: [f64; 3],
+        mode: PayloadMode,
+        fixed_nodes: &[u32],
+    ) -> Result<Self, InputError> {
+        let dc = cfg.canopy.dc();
+        let mut structure = Structure::dgb(&mesh, &cfg.canopy, &cfg.lines)?;
+        for &i in fixed_nodes {
+            structure.fix_node(i as usize);
+        }
+        let q = paradyn_core::frames::world_from_descent();
+        let state = State::placed(shape, &Vec3::from(o_m), &q, &Vec3::from(v_o_mps));
+        // The box, in grid-local coordinates (grid origin at O).
+        let (lo, hi) = canopy_extent(&mesh, shape);
+        let half = 0.5 * fsi.lateral_dc * dc;
+        let z0 = lo[2] - fsi.upstream_dc * dc;
+        let z1 = hi[2] + fsi.downstream_dc * dc;
+        let mut fp = fsi.fluid.clone();
+        fp.length_m = Some([2.0 * half, 2.0 * half, z1 - z0]);
+        fp.lower_m = Some([-half, -half, z0]);
+        let fluid = Fluid::new(&fp, ambient_at(altitude_m, wind_mps), o_m)
+            .map_err(|e| e.within("fluid").within("fsi"))?;
+        let n = structure.nodes();
+        let penalty = Penalty::new(fsi.coupling, n)?;
+        let loads = Loads::zeros(&structure);
+        let ws = structure.workspace();
+        let pt = &inputs.payload_table;
+        let d = inputs.payload.diameter_m;
+        let cx0 = pt.eval(0.0).cx;
+        Ok(Self {
+            mesh,
+            structure,
+            state,
+            fluid,
+            penalty,
+            o_m,
+            v_o_mps,
+            mode,
+            ws,
+            loads,
+            geom: NodeGeometry::new(n),
+            gravity: [0.0, 0.0, -inputs.flight.gravity_mps2],
+            payload_mass_kg: inputs.payload.mass_kg,
+            payload_drag_area_m2: cx0 * std::f64::consts::PI * d * d / 4.0,
+            started: false,
+        })
+    }
+
+    /// Time, s.
+    pub fn time_s(&self) -> f64 {
+        self.fluid.state().t_s
+    }
+
+    /// The canopy axis from O towards the apex (world, unit): the mean direction of the
+    /// membrane nodes from O.
+    pub fn canopy_axis(&self) -> [f64; 3] {
+        let st = &self.state;
+        let mut s = Vec3::zeros();
+        for t in &self.mesh.mesh.triangles {
+            for &v in t {
+                let v = v as usize;
+                s += Vec3::new(st.x[v], st.y[v], st.z[v]) - Vec3::from(self.o_m);
+            }
+        }
+        let s = s.normalize();
+        [s.x, s.y, s.z]
+    }
+
+    /// Projected area of the canopy normal to its axis, m^2.
+    pub fn projected_area_m2(&self) -> f64 {
+        self.structure
+            .projected_area(&self.state, self.canopy_axis())
+    }
+
+    /// Advance one coupled step of at most `dt_max` (s). Never fails; faults are reported.
+    pub fn step(&mut self, dt_max: f64) -> FsiStep {
+        let w = self.v_o_mps;
+        let fr = self.fluid.step_stable(w, dt_max);
+        let dt = fr.dt_s;
+        let mut out = FsiStep {
+            dt_s: dt,
+            ..FsiStep::default()
+        };
+        if !fr.ok() {
+            out.fault = Some(if fr.cfl_violation {
+                "fluid CFL violation"
+            } else {
+                "fluid: non-finite or non-positive cell"
+            });
+            out.fluid_problem = fr.problem;
+        }
+        // 2. Coupling against the new fluid state.
+        let st = &self.state;
+        self.geom
+            .update(&self.mesh.mesh.triangles, &st.x, &st.y, &st.z);
+        self.loads.clear();
+        self.fluid.sources_mut().clear();
+        let rep = self.penalty.couple(
+            &mut self.fluid,
+            &Points::from_state(&self.state, &self.geom),
+            dt,
+            &mut self.loads,
+        );
+        if !rep.ok() && out.fault.is_none() {
+            out.fault = Some("coupling: non-finite point");
+        }
+        out.coupling = rep;
+        let fm = paradyn_coupling::loads::integrate_loads(&self.state, &self.loads, self.o_m);
+        out.aero_force_n = fm.force_n;
+        out.aero_moment_o_nm = fm.moment_nm;
+        // 3. Structure substeps with O prescribed.
+        let dts = self.structure.stable_dt();
+        let nsub = ((dt / dts).ceil() as usize).max(1);
+        let h = dt / nsub as f64;
+        let mut input = StepInput {
+            dt: h,
+            gravity: self.gravity,
+            attachment: Some((self.o_m, w)),
+        };
+        if !self.started {
+            self.structure
+                .start(&mut self.state, &self.loads, &input, &mut self.ws);
+            self.started = true;
+        }
+        let mut fline = [0.0; 3];
+        for k in 0..nsub {
+            let s = (k + 1) as f64 * h;
+            input.attachment = Some((
+                [
+                    self.o_m[0] + w[0] * s,
+                    self.o_m[1] + w[1] * s,
+                    self.o_m[2] + w[2] * s,
+                ],
+                w,
+            ));
+            let r = self
+                .structure
+                .step(&mut self.state, &self.loads, &input, &mut self.ws);
+            for d in 0..3 {
+                fline[d] += r.attachment_force_n[d] / nsub as f64;
+            }
+            if let (Some(i), None) = (r.non_finite_node, out.structure_node) {
+                out.structure_node = Some(i);
+                if out.fault.is_none() {
+                    out.fault = Some("structure: non-finite node");
+                }
+            }
+        }
+        out.substeps = nsub;
+        out.line_force_n = fline;
+        // 5. O moves with the grid; then the payload's velocity.
+        for d in 0..3 {
+            self.o_m[d] += w[d] * dt;
+        }
+        if self.mode == PayloadMode::Free {
+            let amb = self.fluid.ambient();
+            let vr = Vec3::from(w) - Vec3::from(amb.velocity);
+            let drag = -0.5 * amb.rho * vr.norm() * self.payload_drag_area_m2 * vr;
+            let m = self.payload_mass_kg;
+            for d in 0..3 {
+                self.v_o_mps[d] += dt * (self.gravity[d] + (fline[d] + drag[d]) / m);
+            }
+        }
+        out.t_s = self.time_s();
+        out
+    }
+
+    /// The canopy's node positions as a shape (world), for VTK output.
+    pub fn shape(&self) -> Shape {
+        Shape {
+            x: self.state.x.clone(),
+            y: self.state.y.clone(),
+            z: self.state.z.clone(),
+        }
+    }
+
+    /// The unit vector of O's velocity for angle of attack `alpha` (rad): the canopy stays
+    /// vertical (body x, from the apex towards O, is world -z) and the system moves at
+    /// `alpha` from it towards +x.
+    pub fn velocity_direction(alpha: f64) -> [f64; 3] {
+        [alpha.sin(), 0.0, -alpha.cos()]
+    }
+}

@@ -1,0 +1,227 @@
+//! Recording of coupled (FSI) runs, shared by `inflate` and `coeffs`: one row per recorded
+//! step to CSV and MCAP (`/fsi/state`), canopy snapshots (`.vtu` + `canopy.pvd`) and fluid
+//! snapshots (`.vti` + `fluid.pvd`).
+
+use paradyn_record::csv::CsvWriter;
+use paradyn_record::mcap::foxglove::{self, Log, LogLevel, Time};
+use paradyn_record::mcap::{ns_from_secs, schema_from_example, ChannelId, McapRecorder};
+use paradyn_record::vtk::{write_vtu, DataArray, Encoding, PvdSeries, UnstructuredMesh};
+use serde::Serialize;
+
+use crate::fsi::{FsiStep, FsiSystem};
+use crate::{RunContext, SimError};
+
+/// One recorded step: a CSV row and a `/fsi/state` message.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct FsiRow {
+    pub t_s: f64,
+    pub alpha_deg: f64,
+    pub altitude_m: f64,
+    pub speed_mps: f64,
+    pub projected_area_m2: f64,
+    pub drag_n: f64,
+    pub line_force_n: f64,
+    pub cd: f64,
+    pub cm: f64,
+    pub aero_force_x_n: f64,
+    pub aero_force_y_n: f64,
+    pub aero_force_z_n: f64,
+    pub moment_o_y_nm: f64,
+    pub max_penetration_m: f64,
+    pub max_pressure_pa: f64,
+    pub coupled_points: f64,
+    pub dt_s: f64,
+    pub substeps: f64,
+}
+
+/// CSV columns, in the order of [`FsiRow`].
+pub const COLUMNS: [&str; 18] = [
+    "t_s",
+    "alpha_deg",
+    "altitude_m",
+    "speed_mps",
+    "projected_area_m2",
+    "drag_n",
+    "line_force_n",
+    "cd",
+    "cm",
+    "aero_force_x_n",
+    "aero_force_y_n",
+    "aero_force_z_n",
+    "moment_o_y_nm",
+    "max_penetration_m",
+    "max_pressure_pa",
+    "coupled_points",
+    "dt_s",
+    "substeps",
+];
+
+impl FsiRow {
+    fn cells(&self) -> [f64; 18] {
+        [
+            self.t_s,
+            self.alpha_deg,
+            self.altitude_m,
+            self.speed_mps,
+            self.projected_area_m2,
+            self.drag_n,
+            self.line_force_n,
+            self.cd,
+            self.cm,
+            self.aero_force_x_n,
+            self.aero_force_y_n,
+            self.aero_force_z_n,
+            self.moment_o_y_nm,
+            self.max_penetration_m,
+            self.max_pressure_pa,
+            self.coupled_points,
+            self.dt_s,
+            self.substeps,
+        ]
+    }
+
+    /// The row of a step of `sys` at angle of attack `alpha_deg` (reference area `s0`,
+    /// length `dc`). `C_D` and `C_m` use the speed of O relative to the ambient air; `C_m` is
+    /// about the world y axis (the axis about which alpha grows for the tilted velocity of
+    /// [`FsiSystem::velocity_direction`]).
+    pub fn of(sys: &FsiSystem, r: &FsiStep, alpha_deg: f64, s0: f64, dc: f64) -> Self {
+        let amb = sys.fluid.ambient();
+        let v = [
+            sys.v_o_mps[0] - amb.velocity[0],
+            sys.v_o_mps[1] - amb.velocity[1],
+            sys.v_o_mps[2] - amb.velocity[2],
+        ];
+        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let f = r.aero_force_n;
+        let drag = -(f[0] * v[0] + f[1] * v[1] + f[2] * v[2]) / speed;
+        let q = 0.5 * amb.rho * speed * speed;
+        let lf = r.line_force_n;
+        Self {
+            t_s: r.t_s,
+            alpha_deg,
+            altitude_m: sys.o_m[2],
+            speed_mps: speed,
+            projected_area_m2: sys.projected_area_m2(),
+            drag_n: drag,
+            line_force_n: (lf[0] * lf[0] + lf[1] * lf[1] + lf[2] * lf[2]).sqrt(),
+            cd: drag / (q * s0),
+            cm: r.aero_moment_o_nm[1] / (q * s0 * dc),
+            aero_force_x_n: f[0],
+            aero_force_y_n: f[1],
+            aero_force_z_n: f[2],
+            moment_o_y_nm: r.aero_moment_o_nm[1],
+            max_penetration_m: r.coupling.max_penetration_m,
+            max_pressure_pa: r.coupling.max_pressure_pa,
+            coupled_points: r.coupling.active as f64,
+            dt_s: r.dt_s,
+            substeps: r.substeps as f64,
+        }
+    }
+}
+
+/// The open outputs of a coupled run.
+pub struct FsiRecorder {
+    /// The MCAP record.
+    pub rec: McapRecorder,
+    state_ch: ChannelId,
+    log_ch: ChannelId,
+    csv: CsvWriter,
+    canopy_pvd: PvdSeries,
+    fluid_pvd: PvdSeries,
+    canopy_k: usize,
+    fluid_k: usize,
+}
+
+fn out(e: paradyn_record::Error) -> SimError {
+    SimError::Output(e.to_string())
+}
+
+impl FsiRecorder {
+    /// Open `run.mcap` (with the resolved config) and the CSV `csv_name`; create `vtk/`.
+    pub fn open(ctx: &RunContext, resolved_toml: &str, csv_name: &str) -> Result<Self, SimError> {
+        let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
+        rec.config_toml(resolved_toml).map_err(out)?;
+        let state_ch = rec
+            .add_channel(
+                "/fsi/state",
+                "paradyn.FsiState",
+                &schema_from_example("paradyn.FsiState", &FsiRow::default()).map_err(out)?,
+            )
+            .map_err(out)?;
+        let log_ch = rec
+            .add_foxglove_channel("/log", foxglove::LOG)
+            .map_err(out)?;
+        let csv = CsvWriter::create(ctx.path(csv_name), &COLUMNS).map_err(out)?;
+        std::fs::create_dir_all(ctx.path("vtk")).map_err(|e| SimError::Output(e.to_string()))?;
+        Ok(Self {
+            rec,
+            state_ch,
+            log_ch,
+            csv,
+            canopy_pvd: PvdSeries::new(ctx.path("canopy.pvd")),
+            fluid_pvd: PvdSeries::new(ctx.path("fluid.pvd")),
+            canopy_k: 0,
+            fluid_k: 0,
+        })
+    }
+
+    /// Record one row.
+    pub fn row(&mut self, row: &FsiRow) -> Result<(), SimError> {
+        self.csv.write_row(&row.cells()).map_err(out)?;
+        self.rec
+            .write(self.state_ch, ns_from_secs(row.t_s), row)
+            .map_err(out)
+    }
+
+    /// A message on `/log`.
+    pub fn log(&mut self, t: f64, level: LogLevel, msg: &str) {
+        let _ = self.rec.write(
+            self.log_ch,
+            ns_from_secs(t),
+            &Log::new(Time::from_secs(t), level, "paradyn.fsi", msg.to_string()),
+        );
+    }
+
+    /// A canopy snapshot (`vtk/canopy_NNNN.vtu`) with node velocities and coupling normals.
+    pub fn canopy_snapshot(&mut self, ctx: &RunContext, sys: &FsiSystem) -> Result<(), SimError> {
+        let st = &sys.state;
+        let pts: Vec<[f64; 3]> = (0..st.len()).map(|i| st.pos(i)).collect();
+        let vel: Vec<[f64; 3]> = (0..st.len()).map(|i| st.vel(i)).collect();
+        let m = &sys.mesh.mesh;
+        let name = format!("canopy_{:04}.vtu", self.canopy_k);
+        write_vtu(
+            ctx.path("vtk").join(&name),
+            &UnstructuredMesh {
+                points: &pts,
+                triangles: &m.triangles,
+                lines: &m.segments,
+            },
+            &[DataArray::vector("velocity", &vel)],
+            &[],
+            Encoding::Base64,
+        )
+        .map_err(out)?;
+        self.canopy_k += 1;
+        self.canopy_pvd
+            .push(sys.time_s(), format!("vtk/{name}"))
+            .map_err(out)
+    }
+
+    /// A fluid snapshot (`vtk/fluid_NNNN.vti`).
+    pub fn fluid_snapshot(&mut self, ctx: &RunContext, sys: &FsiSystem) -> Result<(), SimError> {
+        crate::fluid_cmd::write_snapshot(ctx, &sys.fluid, self.fluid_k, &mut self.fluid_pvd)?;
+        self.fluid_k += 1;
+        Ok(())
+    }
+
+    /// Flush the CSV and finish the MCAP (summary, CRCs).
+    pub fn finish(mut self) -> Result<(), SimError> {
+        self.csv.finish().map_err(out)?;
+        self.rec.finish().map_err(out)
+    }
+}
+
+/// Whether snapshot `k` of `n` (first and last included) is due at run fraction `frac`.
+pub fn snapshot_due(n: usize, k: usize, frac: f64) -> bool {
+    n > 1 && k < n - 1 && frac >= k as f64 / (n - 1) as f64
+}

@@ -1,0 +1,366 @@
+//! `paradyn inflate`: canopy inflation from the folded cone at line stretch, fully coupled
+//! (canopy FEM + ALE fluid grid + penalty coupling with Ergun porosity), with O carried by a
+//! point-mass payload (or moving at a fixed velocity).
+//!
+//! Outputs: `inflation.csv` (one row per recorded step, [`crate::fsi_out::COLUMNS`]),
+//! `summary.json`, `run.mcap` (`/fsi/state`, `/log`, config metadata), `canopy.pvd` with
+//! `vtk/canopy_*.vtu`, `fluid.pvd` with `vtk/fluid_*.vti`, PNG plots of projected area, line
+//! force and speed against time.
+//!
+//! Figures in the summary (docs/outputs.md):
+//! - `fill_time_s`: the first time the projected area reaches the steady value, the mean of
+//!   the recorded projected area over the last quarter of the run (the paper's "fully
+//!   inflated" instant, its Fig. 7);
+//! - `fill_constant_n = t_f V_ls / D0` with the line-stretch speed V_ls;
+//! - `peak_line_force_n` and `opening_load_factor = F_peak / (q_ls (C_D S)_end)`, the
+//!   measured steady drag area `(C_D S)_end` (the mean of `drag / q` over the last quarter);
+//! - `steady_cd`: `(C_D S)_end / S0`.
+
+use paradyn_canopy::CanopyMesh;
+use paradyn_core::error::check;
+use paradyn_core::InputError;
+use paradyn_record::mcap::foxglove::LogLevel;
+use paradyn_record::plot::{line_plot, Series};
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+
+use crate::fsi::{FsiSystem, PayloadMode};
+use crate::fsi_out::{snapshot_due, FsiRecorder, FsiRow};
+use crate::setup::{read_flight_inputs, Config, FlightInputs};
+use crate::{Loaded, RunContext, Scenario, SimError};
+
+/// Which shape the canopy starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StartShape {
+    /// The folded cone of the mesh generator (the paper's initial state).
+    #[default]
+    Folded,
+    /// The inflated design shape.
+    Inflated,
+}
+
+/// Config section `inflate`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InflateParams {
+    /// Descent speed at line stretch, m/s (vertical). Default 30 (paper-notes.md).
+    pub speed_mps: f64,
+    /// Altitude of O at line stretch, m. Default 950.
+    pub altitude_m: f64,
+    /// How O moves: `free` (point-mass payload) or `fixed` (constant velocity). Default free.
+    pub payload: PayloadMode,
+    /// Starting shape. Default folded.
+    pub start: StartShape,
+    /// Simulated time, s. Default 1.2.
+    pub t_end_s: f64,
+    /// Largest coupled step, s (the fluid's CFL step is usually smaller). Default 1e-3.
+    pub dt_max_s: f64,
+}
+
+impl Default for InflateParams {
+    fn default() -> Self {
+        Self {
+            speed_mps: 30.0,
+            altitude_m: 950.0,
+            payload: PayloadMode::Free,
+            start: StartShape::Folded,
+            t_end_s: 1.2,
+            dt_max_s: 1e-3,
+        }
+    }
+}
+
+impl InflateParams {
+    /// Check every key; errors name `inflate.<key>`.
+    pub fn validate(&self) -> Result<(), InputError> {
+        let w = |e: InputError| e.within("inflate");
+        check::in_range("speed_mps", self.speed_mps, 0.1, 150.0).map_err(w)?;
+        check::in_range("altitude_m", self.altitude_m, 0.0, 30_000.0).map_err(w)?;
+        check::in_range("t_end_s", self.t_end_s, 1e-4, 60.0).map_err(w)?;
+        check::in_range("dt_max_s", self.dt_max_s, 1e-7, 0.1).map_err(w)?;
+        Ok(())
+    }
+}
+
+/// The inflation scenario.
+pub struct InflateScenario;
+
+/// What `prepare` read and checked.
+pub struct InflateRun {
+    inputs: FlightInputs,
+    mesh: CanopyMesh,
+}
+
+/// Figures of a recorded inflation history (rows in time order).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct InflationFigures {
+    /// Mean projected area over the last quarter of the run, m^2.
+    pub steady_projected_area_m2: f64,
+    /// First time the projected area reaches the steady value, s (NaN if never).
+    pub fill_time_s: f64,
+    /// Mean drag area `drag / q` over the last quarter, m^2.
+    pub steady_drag_area_m2: f64,
+    /// Peak line force, N, and when.
+    pub peak_line_force_n: f64,
+    /// Time of the peak line force, s.
+    pub peak_line_force_t_s: f64,
+}
+
+/// Inflation figures from recorded rows (see the module docs for the definitions).
+pub fn inflation_figures(rows: &[FsiRow], rho: f64) -> InflationFigures {
+    let t_end = rows.last().map_or(0.0, |r| r.t_s);
+    let tail: Vec<&FsiRow> = rows.iter().filter(|r| r.t_s >= 0.75 * t_end).collect();
+    let mean =
+        |f: &dyn Fn(&FsiRow) -> f64| tail.iter().map(|r| f(r)).sum::<f64>() / tail.len() as f64;
+    let a_ss = mean(&|r| r.projected_area_m2);
+    let cds = mean(&|r| r.drag_n / (0.5 * rho * r.speed_mps * r.speed_mps));
+    let fill = rows
+        .iter()
+        .find(|r| r.projected_area_m2 >= a_ss)
+        .map_or(f64::NAN, |r| r.t_s);
+    let peak = rows.iter().fold((0.0f64, 0.0f64), |(m, t), r| {
+        if r.line_force_n > m {
+            (r.line_force_n, r.t_s)
+        } else {
+            (m, t)
+        }
+    });
+    InflationFigures {
+        steady_projected_area_m2: a_ss,
+        fill_time_s: fill,
+        steady_drag_area_m2: cds,
+        peak_line_force_n: peak.0,
+        peak_line_force_t_s: peak.1,
+    }
+}
+
+impl Scenario for InflateScenario {
+    type Config = Config;
+    type Prepared = InflateRun;
+
+    fn prepare(loaded: &Loaded<Config>) -> Result<InflateRun, InputError> {
+        let c = &loaded.config;
+        c.fsi.validate()?;
+        c.inflate.validate()?;
+        let inputs = read_flight_inputs(loaded)?;
+        let mesh = CanopyMesh::generate(&c.canopy, &c.lines);
+        Ok(InflateRun { inputs, mesh })
+    }
+
+    fn run(
+        run: InflateRun,
+        loaded: &Loaded<Config>,
+        ctx: &RunContext,
+    ) -> Result<serde_json::Value, SimError> {
+        let cfg = &loaded.config;
+        let ip = &cfg.inflate;
+        let fsi = &cfg.fsi;
+        let shape = match ip.start {
+            StartShape::Folded => run.mesh.folded.clone(),
+            StartShape::Inflated => run.mesh.inflated.clone(),
+        };
+        let wind = cfg.wind.velocity_mps;
+        let mut sys = FsiSystem::new(
+            cfg,
+            fsi,
+            &run.inputs,
+            run.mesh,
+            &shape,
+            [0.0, 0.0, ip.altitude_m],
+            [0.0, 0.0, -ip.speed_mps],
+            ip.altitude_m,
+            wind,
+            ip.payload,
+            &[],
+        )?;
+        let (s0, dc) = (cfg.canopy.nominal_area_m2(), cfg.canopy.dc());
+        let rho = sys.fluid.ambient().rho;
+        let mut rec = FsiRecorder::open(ctx, &loaded.resolved_toml, "inflation.csv")?;
+        let start = std::time::Instant::now();
+        rec.canopy_snapshot(ctx, &sys)?;
+        if fsi.fluid_snapshots > 0 {
+            rec.fluid_snapshot(ctx, &sys)?;
+        }
+        ctx.progress.start("inflate", 1000.0);
+        let (mut k_canopy, mut k_fluid) = (1usize, 1usize);
+        let mut rows: Vec<FsiRow> = Vec::new();
+        let mut steps = 0usize;
+        let mut failure: Option<String> = None;
+        let mut interrupted = false;
+        let mut max_pen = 0.0f64;
+        let mut max_sub = 0usize;
+        while sys.time_s() < ip.t_end_s * (1.0 - 1e-12) {
+            let r = sys.step(ip.dt_max_s.min(ip.t_end_s - sys.time_s()));
+            steps += 1;
+            max_pen = max_pen.max(r.coupling.max_penetration_m);
+            max_sub = max_sub.max(r.substeps);
+            if let Some(f) = r.fault {
+                failure = Some(format!(
+                    "{f} at t = {:.6} s, step {steps} (fluid cell {:?}, structure node {:?})",
+                    r.t_s, r.fluid_problem, r.structure_node
+                ));
+            }
+            if steps % fsi.record_every_steps == 0 || failure.is_some() {
+                let row = FsiRow::of(&sys, &r, 0.0, s0, dc);
+                rec.row(&row)?;
+                rows.push(row);
+            }
+            let frac = sys.time_s() / ip.t_end_s;
+            if snapshot_due(fsi.canopy_snapshots, k_canopy, frac) {
+                rec.canopy_snapshot(ctx, &sys)?;
+                k_canopy += 1;
+            }
+            if snapshot_due(fsi.fluid_snapshots, k_fluid, frac) {
+                rec.fluid_snapshot(ctx, &sys)?;
+                k_fluid += 1;
+            }
+            ctx.progress.update(
+                1000.0 * frac.min(1.0),
+                &format!(
+                    "t = {:.3} s, area {:.1} m2",
+                    sys.time_s(),
+                    rows.last().map_or(0.0, |r| r.projected_area_m2)
+                ),
+            );
+            if failure.is_some() {
+                break;
+            }
+            if ctx.interrupted() {
+                interrupted = true;
+                break;
+            }
+        }
+        ctx.progress.finish();
+        if fsi.canopy_snapshots > 1 {
+            rec.canopy_snapshot(ctx, &sys)?;
+        }
+        if fsi.fluid_snapshots > 1 {
+            rec.fluid_snapshot(ctx, &sys)?;
+        }
+        let wall = start.elapsed().as_secs_f64();
+        let fig = inflation_figures(&rows, rho);
+        let q_ls = 0.5 * rho * ip.speed_mps * ip.speed_mps;
+        let cells = sys.fluid.grid().n_cells();
+        let dx_min = (0..3)
+            .map(|d| {
+                sys.fluid.grid().axes[d]
+                    .widths
+                    .iter()
+                    .cloned()
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(f64::INFINITY, f64::min);
+        let msg = match (&failure, interrupted) {
+            (Some(f), _) => format!("diverged: {f}"),
+            (None, true) => "interrupted by the user".to_string(),
+            (None, false) => format!(
+                "finished: {steps} coupled steps to t = {:.4} s; fill time {:.3} s, peak line force {:.0} N",
+                sys.time_s(),
+                fig.fill_time_s,
+                fig.peak_line_force_n
+            ),
+        };
+        rec.log(
+            sys.time_s(),
+            if failure.is_some() {
+                LogLevel::Error
+            } else {
+                LogLevel::Info
+            },
+            &msg,
+        );
+        rec.finish()?;
+        if cfg.output.plots && !rows.is_empty() {
+            let pts = |f: &dyn Fn(&FsiRow) -> f64| -> Vec<(f64, f64)> {
+                rows.iter().map(|r| (r.t_s, f(r))).collect()
+            };
+            let plot = |name: &str, title: &str, y: &str, p: Vec<(f64, f64)>| {
+                line_plot(
+                    ctx.path(name),
+                    title,
+                    "time [s]",
+                    y,
+                    &[Series {
+                        name: "paradyn FSI",
+                        points: &p,
+                    }],
+                )
+                .map_err(|e| SimError::Output(e.to_string()))
+            };
+            plot(
+                "projected_area.png",
+                "Canopy projected area during inflation (Fig. 7)",
+                "projected area [m2]",
+                pts(&|r| r.projected_area_m2),
+            )?;
+            plot(
+                "line_force.png",
+                "Line force at the confluence point",
+                "force [N]",
+                pts(&|r| r.line_force_n),
+            )?;
+            plot(
+                "speed.png",
+                "Speed of the confluence point",
+                "speed [m/s]",
+                pts(&|r| r.speed_mps),
+            )?;
+        }
+        let summary = json!({
+            "t_end_s": sys.time_s(),
+            "coupled_steps": steps,
+            "wall_time_s": wall,
+            "fluid_cells": cells,
+            "fluid_min_cell_m": dx_min,
+            "canopy_nodes": sys.structure.nodes(),
+            "canopy_triangles": sys.structure.triangles(),
+            "max_structure_substeps": max_sub,
+            "line_stretch_speed_mps": ip.speed_mps,
+            "final_speed_mps": (sys.v_o_mps[0].powi(2) + sys.v_o_mps[1].powi(2) + sys.v_o_mps[2].powi(2)).sqrt(),
+            "payload_mode": match ip.payload { PayloadMode::Free => "free", PayloadMode::Fixed => "fixed" },
+            "initial_projected_area_m2": rows.first().map_or(f64::NAN, |r| r.projected_area_m2),
+            "steady_projected_area_m2": fig.steady_projected_area_m2,
+            "fill_time_s": fig.fill_time_s,
+            "fill_constant_n": fig.fill_time_s * ip.speed_mps / dc,
+            "peak_line_force_n": fig.peak_line_force_n,
+            "peak_line_force_t_s": fig.peak_line_force_t_s,
+            "steady_drag_area_m2": fig.steady_drag_area_m2,
+            "steady_cd": fig.steady_drag_area_m2 / s0,
+            "opening_load_factor": fig.peak_line_force_n / (q_ls * fig.steady_drag_area_m2),
+            "max_penetration_m": max_pen,
+            "max_penetration_over_cell": max_pen / dx_min,
+            "diverged": failure.is_some(),
+        });
+        paradyn_record::rundir::write_atomic(
+            &ctx.path("summary.json"),
+            serde_json::to_string_pretty(&summary).unwrap().as_bytes(),
+        )
+        .map_err(|e| SimError::Output(e.to_string()))?;
+        if let Some(f) = failure {
+            Err(SimError::Diverged(f))
+        } else if interrupted {
+            Err(SimError::Interrupted)
+        } else {
+            Ok(summary)
+        }
+    }
+
+    fn describe(s: &serde_json::Value) -> String {
+        let f = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
+        format!(
+            "inflation: {} coupled steps to t = {:.3} s in {:.1} s\nfill time {:.3} s (n = {:.2}), projected area {:.1} m2, steady C_D {:.3}\npeak line force {:.0} N at {:.3} s, opening-load factor {:.2}; final speed {:.2} m/s",
+            s["coupled_steps"],
+            f("t_end_s"),
+            f("wall_time_s"),
+            f("fill_time_s"),
+            f("fill_constant_n"),
+            f("steady_projected_area_m2"),
+            f("steady_cd"),
+            f("peak_line_force_n"),
+            f("peak_line_force_t_s"),
+            f("opening_load_factor"),
+            f("final_speed_mps"),
+        )
+    }
+}
