@@ -1,0 +1,181 @@
+//! End-to-end tests of the coupled (FSI) commands `inflate` and `coeffs` on the coarse case
+//! `solver-configs/fsi-coarse.toml`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_paradyn"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("paradyn-fsi-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+const COARSE: &str = "solver-configs/fsi-coarse.toml";
+
+fn ok(o: &Output) {
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
+fn inflation_from_the_folded_cone_opens_decelerates_and_is_thread_independent() {
+    let d = tmp("inflate");
+    let (a, b) = (d.join("t1"), d.join("t2"));
+    for (dir, t) in [(&a, "1"), (&b, "2")] {
+        let o = run(&[
+            "inflate",
+            "--config",
+            COARSE,
+            "--quiet",
+            "--threads",
+            t,
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        ok(&o);
+    }
+    let s = summary(&a);
+    let f = |k: &str| {
+        s[k].as_f64()
+            .unwrap_or_else(|| panic!("{k} missing in {s}"))
+    };
+    eprintln!("{s}");
+    // The folded cone opens: projected area from under 1 m^2 to the inflated canopy's
+    // (the design shape projects about 18 m^2 of the 44 m^2 nominal area).
+    assert!(f("initial_projected_area_m2") < 1.0);
+    assert!(f("steady_projected_area_m2") > 12.0 && f("steady_projected_area_m2") < 30.0);
+    assert!(
+        f("fill_time_s") > 0.1 && f("fill_time_s") < 0.8,
+        "fill time {}",
+        f("fill_time_s")
+    );
+    // The payload is decelerated from line stretch towards the steady descent (9-10 m/s
+    // with the table model; the coarse FSI drag is higher, see docs/fsi.md).
+    assert!(f("final_speed_mps") < 0.6 * f("line_stretch_speed_mps"));
+    assert!(f("final_speed_mps") > 3.0);
+    // Peak line force during opening exceeds the final drag (an opening shock).
+    assert!(f("peak_line_force_n") > f("steady_drag_area_m2") * 0.5 * 1.1 * 10.0f64.powi(2));
+    assert!(
+        f("max_penetration_over_cell") < 0.5,
+        "penetration {}",
+        f("max_penetration_over_cell")
+    );
+    assert_eq!(s["diverged"], false);
+    for name in [
+        "inflation.csv",
+        "run.mcap",
+        "config.toml",
+        "canopy.pvd",
+        "fluid.pvd",
+        "projected_area.png",
+    ] {
+        assert!(a.join(name).exists(), "{name}");
+    }
+    let rows = std::fs::read_to_string(a.join("inflation.csv")).unwrap();
+    assert!(rows.lines().count() > 100);
+    // Same config, 1 and 2 threads: identical numbers.
+    assert_eq!(
+        rows,
+        std::fs::read_to_string(b.join("inflation.csv")).unwrap()
+    );
+}
+
+#[test]
+fn coefficients_are_mirror_symmetric_and_feed_the_flight_model() {
+    let d = tmp("coeffs");
+    let out = d.join("run");
+    let o = run(&[
+        "coeffs",
+        "--config",
+        COARSE,
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "coeffs.alpha_deg=[-10,0,10]",
+        "--set",
+        "coeffs.t_end_s=0.3",
+        "--set",
+        "coeffs.average_from_s=0.2",
+    ]);
+    ok(&o);
+    let s = summary(&out);
+    let v = |k: &str| -> Vec<f64> {
+        s[k].as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let (cd, cm) = (v("cd"), v("cm"));
+    eprintln!("cd {cd:?} cm {cm:?}");
+    // The canopy and the grid are mirror-symmetric about x = 0: C_D even, C_m odd in alpha
+    // (to the asymmetry of the upwind sweeps' round-off and the mesh's node order).
+    assert!((cd[0] - cd[2]).abs() < 0.01 * cd[1], "C_D {cd:?}");
+    assert!((cm[0] + cm[2]).abs() < 0.02 * cm[2].abs(), "C_m {cm:?}");
+    assert!(cm[1].abs() < 0.02 * cm[2].abs(), "C_m(0) {cm:?}");
+    // Restoring: C_m < 0 for alpha > 0.
+    assert!(cm[2] < 0.0 && s["statically_stable"] == true);
+    // The table it writes is a valid `flight.canopy_table`.
+    let table = out.join("canopy-coefficients.csv");
+    let drop = d.join("drop");
+    let o = run(&[
+        "drop",
+        "--quiet",
+        "--out",
+        drop.to_str().unwrap(),
+        "--set",
+        "flight.initial.altitude_m=120",
+        "--set",
+        &format!("flight.canopy_table=\"{}\"", table.display()),
+    ]);
+    ok(&o);
+}
+
+fn expect_bad(command: &str, set: &str, needle: &str) {
+    let d = tmp(&format!("bad-{command}-{}", needle.replace('.', "-")));
+    let out = d.join("run");
+    let o = run(&[
+        command,
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        set,
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains(needle), "expected `{needle}` in {err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn bad_fsi_inputs_exit_2_naming_the_key() {
+    expect_bad("inflate", "inflate.speed_mps=-3", "inflate.speed_mps");
+    expect_bad(
+        "inflate",
+        "fsi.fluid.length_m=[1,1,1]",
+        "fsi.fluid.length_m",
+    );
+    expect_bad("inflate", "fsi.lateral_dc=0.1", "fsi.lateral_dc");
+    expect_bad("coeffs", "coeffs.alpha_deg=[10,0]", "coeffs.alpha_deg");
+    expect_bad("coeffs", "coeffs.average_from_s=5", "coeffs.average_from_s");
+}
