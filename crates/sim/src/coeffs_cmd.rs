@@ -77,7 +77,7 @@ impl CoeffsParams {
         }
         for (i, a) in self.alpha_deg.iter().enumerate() {
             check::in_range(&format!("alpha_deg[{i}]"), *a, -90.0, 90.0).map_err(w)?;
-            if i > 0 && !(*a > self.alpha_deg[i - 1]) {
+            if i > 0 && self.alpha_deg[i - 1].partial_cmp(a) != Some(std::cmp::Ordering::Less) {
                 return Err(InputError::new(
                     "coeffs.alpha_deg",
                     format!("must increase; entry {i} ({a}) does not"),

@@ -31,6 +31,8 @@
 //! coupling area). Far-field (characteristic) boundaries on every face with the ambient air at
 //! rest in the world (or the configured wind).
 
+#![allow(clippy::needless_range_loop)]
+
 use paradyn_canopy::{CanopyMesh, Loads, Shape, State, StepInput, Structure, Workspace};
 use paradyn_core::error::check;
 use paradyn_core::{InputError, Vec3};
