@@ -71,8 +71,8 @@
 //! Where a membrane edge lies inside a fluid cell (the skirt, the vent, the gap edges, a
 //! disc's rim), the smeared flow around the edge cannot be stopped at the edge nodes, whose
 //! penetration then grows until their penalty pressure is tens of times the dynamic pressure.
-//! On a flat disc (tests/disc_drag.rs) the interior nodes carry about the stagnation pressure
-//! but the rim ring carries about half the drag, and `C_D` comes out 2.8 at 24 cells across
+//! On a flat disc (tests/disc_drag.rs) the interior nodes carry about the expected pressure
+//! jump (1.2 q at the centre against about 1.4 q) but the rim ring carries about half the drag, and `C_D` comes out 2.8 at 24 cells across
 //! four diameters (1.17 measured in experiments), falling with resolution. See docs/fsi.md.
 //!
 //! # Determinism

@@ -1,5 +1,5 @@
 //! A rigid impermeable disc moving face-on through still air, coupled by the penalty method:
-//! the stagnation pressure at its centre. The total drag is printed, not asserted: the rim's
+//! the pressure jump at its centre (stagnation in front, base pressure behind). The total drag is printed, not asserted: the rim's
 //! penalty over-predicts it (see the module docs of `penalty`, "Free edges").
 
 use paradyn_canopy::{circular_membrane, Loads, State};
@@ -7,7 +7,7 @@ use paradyn_coupling::{NodeGeometry, Params, Penalty, Points, Porosity};
 use paradyn_fluid::{Ambient, Boundaries, Boundary, Cells, Fluid};
 
 #[test]
-fn disc_centre_carries_the_stagnation_pressure() {
+fn disc_centre_carries_the_stagnation_to_base_pressure_jump() {
     let (r, v, rho) = (2.0, -30.0, 1.2);
     let mesh = circular_membrane(r, 12, 1);
     let mut st = State::at_rest(&mesh.nodes);
@@ -71,11 +71,14 @@ fn disc_centre_carries_the_stagnation_pressure() {
         "centre pressure {p_centre:.1} Pa = {:.3} q; C_D {cd:.3} (experiments 1.17)",
         p_centre / q
     );
-    // Stagnation: p - p_inf = q (1 + M^2 / 4 + ...), M = 0.09 here. The base (wake) side is
-    // not coupled (inner side only), so the centre nodes carry the front pressure alone.
+    // The penalty carries the jump across the membrane: the stagnation pressure in front,
+    // q (1 + M^2 / 4), M = 0.09, minus the base pressure behind, C_p about -0.4 q for a disc
+    // normal to the flow (Hoerner, Fluid-Dynamic Drag, 1965, ch. 3). Within 25 %: the grid
+    // puts 3 cells across the disc's radius.
+    let expected = 1.0 + 0.09f64.powi(2) / 4.0 + 0.4;
     assert!(
-        (p_centre / q - 1.0).abs() < 0.25,
-        "centre pressure {:.3} q",
+        (p_centre / q / expected - 1.0).abs() < 0.25,
+        "centre pressure jump {:.3} q, expected about {expected:.2} q",
         p_centre / q
     );
     assert!(cd > 0.5, "the disc must feel a drag: C_D {cd}");
