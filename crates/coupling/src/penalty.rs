@@ -61,19 +61,24 @@
 //! `v_{n-1/2}` with positions `x_n`: passing them lags the structure velocity by half a step,
 //! which is what is available before the structural step.
 //!
-//! # Transfer to the fluid
-//! [`Deposit::Trilinear`] (default): each point's reaction `-F` goes to the eight cells its
-//! velocity was interpolated from, with the same trilinear weights (the adjoint of the
-//! sampling), all at the sampled velocity for the power. [`Deposit::Cell`]: all of it into
-//! the containing cell.
+//! # Sampling and transfer to the fluid
+//! [`Deposit::Cell`] (default): the point's fluid state is that of the cell containing it and
+//! its reaction `-F` goes into that cell. [`Deposit::Trilinear`]: the state is interpolated
+//! trilinearly between cell centres and the reaction goes to the same eight cells with the
+//! same weights (the adjoint of the sampling). Both are consistent (the force acts where the
+//! velocity is measured); the trilinear stencil reaches half a cell further, which at a free
+//! edge stops flow that passes outside the membrane: on the flat disc below, `C_D` 2.83 /
+//! 2.13 / 1.66 (trilinear) against 2.39 / 1.74 / 1.50 (cell) at 24 / 40 / 56 cells across
+//! four diameters. The power `-F . v_f` uses the sampled velocity.
 //!
 //! # Free edges (a known limitation)
 //! Where a membrane edge lies inside a fluid cell (the skirt, the vent, the gap edges, a
 //! disc's rim), the smeared flow around the edge cannot be stopped at the edge nodes, whose
 //! penetration then grows until their penalty pressure is tens of times the dynamic pressure.
 //! On a flat disc (tests/disc_drag.rs) the interior nodes carry about the expected pressure
-//! jump (1.2 q at the centre against about 1.4 q) but the rim ring carries about half the drag, and `C_D` comes out 2.8 at 24 cells across
-//! four diameters (1.17 measured in experiments), falling with resolution. See docs/fsi.md.
+//! jump (1.4 q at the centre) but the edge rings carry two to seven times that, and `C_D`
+//! comes out 2.39 / 1.74 / 1.50 at 24 / 40 / 56 cells across four diameters (1.17 measured in
+//! experiments): the error falls about in proportion to the cell size. See docs/fsi.md.
 //!
 //! # Determinism
 //! Per-point work (sampling, penetration update, force) runs in parallel, each point writing
@@ -108,13 +113,13 @@ pub enum Sides {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Deposit {
-    /// With the trilinear weights of the velocity sampling (the adjoint of the
-    /// interpolation; default). The flow at a coupling point is then stopped by forces on the
-    /// same cells it is sampled from.
+    /// The containing cell's state is the point's fluid state and the reaction goes into
+    /// that cell (default): the flow is stopped only in the cells the membrane passes through.
     #[default]
-    Trilinear,
-    /// All into the cell containing the point.
     Cell,
+    /// Trilinear sampling between cell centres, the reaction spread with the same weights
+    /// (the adjoint of the interpolation).
+    Trilinear,
 }
 
 /// The `[coupling]` section. Each field's default is in its doc.
@@ -134,7 +139,7 @@ pub struct Params {
     /// Air viscosity for the Ergun law, Pa s. Default 1.81e-5 (air at 15 degC; the fluid
     /// solver may itself be inviscid).
     pub air_viscosity_pa_s: f64,
-    /// How the reaction forces are spread over the fluid cells. Default `trilinear`.
+    /// How the fluid is sampled and the reaction forces spread over the cells. Default `cell`.
     pub deposit: Deposit,
 }
 
@@ -146,7 +151,7 @@ impl Default for Params {
             sides: Sides::Inner,
             porosity: Porosity::default(),
             air_viscosity_pa_s: 1.81e-5,
-            deposit: Deposit::Trilinear,
+            deposit: Deposit::Cell,
         }
     }
 }
@@ -499,7 +504,7 @@ impl Penalty {
                         *d = 0.0;
                         return;
                     };
-                    let (Some(smp), Some(tri)) = (
+                    let (Some(mut smp), Some(tri)) = (
                         paradyn_fluid::sample(grid, fstate, Vec3::new(x[0], x[1], x[2])),
                         paradyn_fluid::trilinear_cells(grid, local),
                     ) else {
@@ -507,6 +512,15 @@ impl Penalty {
                         *d = 0.0;
                         return;
                     };
+                    if prm.deposit == Deposit::Cell {
+                        // Consistent with the deposit: the containing cell's own state.
+                        let q = fstate.prim(grid.idx(ijk[0], ijk[1], ijk[2]));
+                        smp = paradyn_fluid::Sample {
+                            rho: q[0],
+                            velocity: [q[1], q[2], q[3]],
+                            p: q[4],
+                        };
+                    }
                     let vol = grid.volume(ijk[0], ijk[1], ijk[2]);
                     let bulk = gamma * smp.p;
                     let k_per_a = prm.penalty_factor * bulk * area / vol;
