@@ -41,3 +41,14 @@ fn shipped_tables_are_the_builtin_tables() {
     assert!(c == paradyn_flight::CanopyTable::paper_default());
     assert!(p == paradyn_flight::PayloadTable::paper_default());
 }
+
+#[test]
+fn the_shipped_fsi_cases_parse_and_validate() {
+    use paradyn_sim::Validate;
+    for name in ["fsi-coarse.toml", "fsi-refined.toml"] {
+        let text = std::fs::read_to_string(root().join("solver-configs").join(name)).unwrap();
+        let c: Config = toml::from_str(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
+        c.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_ne!(c, Config::default(), "{name} changes something");
+    }
+}

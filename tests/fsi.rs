@@ -179,3 +179,68 @@ fn bad_fsi_inputs_exit_2_naming_the_key() {
     expect_bad("coeffs", "coeffs.alpha_deg=[10,0]", "coeffs.alpha_deg");
     expect_bad("coeffs", "coeffs.average_from_s=5", "coeffs.average_from_s");
 }
+
+#[test]
+fn a_drop_with_the_coupled_opening_lands_with_a_continuous_trajectory() {
+    let d = tmp("drop");
+    let out = d.join("run");
+    let o = run(&[
+        "drop",
+        "--config",
+        COARSE,
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "drop.opening=\"fsi\"",
+        "--set",
+        "flight.initial.altitude_m=150",
+        "--set",
+        "inflate.t_end_s=0.6",
+    ]);
+    ok(&o);
+    let s = summary(&out);
+    eprintln!("{s}");
+    assert_eq!(s["landed"], true);
+    assert_eq!(s["opening"], "fsi");
+    let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k} missing"));
+    // The coupled phase starts at the first flight sample after line stretch (0.1 s apart)
+    // and lasts inflate.t_end_s.
+    assert!(f("fsi_start_time_s") >= f("line_stretch_time_s"));
+    assert!(f("fsi_start_time_s") - f("line_stretch_time_s") <= 0.1 + 1e-9);
+    assert!((f("fsi_end_time_s") - f("fsi_start_time_s") - 0.6).abs() < 1e-9);
+    assert!(f("landing_time_s") > f("fsi_end_time_s"));
+    // The opening load is the coupled phase's peak.
+    assert!(
+        (f("max_line_load_n") - f("fsi_peak_line_force_n")).abs() < 1e-9 * f("max_line_load_n")
+    );
+    // The trajectory runs through all three phases without a jump: time increasing, and
+    // no step in altitude larger than the fall in its time step (at under 40 m/s).
+    let text = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (it, iz) = (
+        head.iter().position(|h| *h == "t_s").unwrap(),
+        head.iter().position(|h| *h == "z_m").unwrap(),
+    );
+    let rows: Vec<(f64, f64)> = lines
+        .map(|l| {
+            let c: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            (c[it], c[iz])
+        })
+        .collect();
+    let coupled = rows
+        .iter()
+        .filter(|r| r.0 > f("fsi_start_time_s") && r.0 < f("fsi_end_time_s"))
+        .count();
+    assert!(coupled > 50, "coupled-phase rows: {coupled}");
+    for w in rows.windows(2) {
+        assert!(w[1].0 > w[0].0, "time not increasing at {:?}", w);
+        assert!(
+            (w[1].1 - w[0].1).abs() <= 40.0 * (w[1].0 - w[0].0) + 1e-9,
+            "jump at {:?}",
+            w
+        );
+    }
+    assert!(out.join("inflation.csv").exists() && out.join("canopy.pvd").exists());
+}

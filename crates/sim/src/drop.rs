@@ -1,5 +1,16 @@
 //! `paradyn drop`: the table-driven 9DOF airdrop from release to landing (the main job).
 //!
+//! With `drop.opening = "fsi"` the opening is computed by the coupled canopy-air model
+//! instead of the table's inflation law: the 9DOF model flies from release to the first sample
+//! after line stretch; the coupled system (canopy FEM from the folded cone, ALE fluid grid,
+//! penalty coupling, point-mass payload: [`crate::fsi`]) then runs for `inflate.t_end_s`
+//! from that position and velocity; the 9DOF model takes over again from the coupled system's
+//! final position and velocity, fully inflated, the parachute vertical and at rest in
+//! rotation, the payload with the attitude and rates it had at line stretch (the coupled
+//! phase has no payload attitude), and flies to landing. The coupled phase is in
+//! `inflation.csv`, `canopy.pvd` and `/fsi/state`, and in the trajectory with zero Euler
+//! angles for the parachute.
+//!
 //! Outputs: `run.mcap` (`/flight/state`, `/flight/aero`, `/tf`, `/log`, config metadata),
 //! `trajectory.csv`, `summary.json`, PNG plots (altitude, vertical velocity, lateral
 //! displacement, Euler angles: the paper's Figs. 14-16 and 19-20).
@@ -11,7 +22,7 @@ use paradyn_flight::{simulate, Control, Outcome, Sample, StopReason};
 use paradyn_record::mcap::foxglove::{self, FrameTransform, Log, LogLevel, Time};
 use paradyn_record::mcap::{ns_from_secs, schema_from_example, ChannelId, McapRecorder};
 use paradyn_record::plot::{line_plot, Series};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use serde_json::json;
 
 use crate::setup::{read_flight_inputs, total_mass_kg, Config, FlightInputs};
@@ -19,6 +30,25 @@ use crate::{Loaded, RunContext, Scenario, SimError};
 
 /// The drop scenario.
 pub struct DropScenario;
+
+/// How the canopy opens in a drop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Opening {
+    /// The table model's inflation law (`flight.inflation`).
+    #[default]
+    Table,
+    /// The coupled FSI model from line stretch (see the module docs).
+    Fsi,
+}
+
+/// Config section `drop`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DropParams {
+    /// The opening model. Default `table`.
+    pub opening: Opening,
+}
 
 /// One row of `trajectory.csv` and one `/flight/state` + `/flight/aero` pair.
 #[derive(Debug, Clone, Copy, Default, Serialize)]
@@ -430,6 +460,9 @@ impl Scenario for DropScenario {
         loaded: &Loaded<Config>,
         ctx: &RunContext,
     ) -> Result<serde_json::Value, SimError> {
+        if loaded.config.drop.opening == Opening::Fsi {
+            return run_fsi_drop(inputs, loaded, ctx);
+        }
         let start = Instant::now();
         let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
         let model = inputs.model();
@@ -528,5 +561,222 @@ impl Scenario for DropScenario {
             s["steps"],
             f("wall_time_s"),
         )
+    }
+}
+
+/// The trajectory row of a coupled-phase row: position, velocity, line force; the parachute
+/// vertical (zero Euler angles), the payload's attitude columns zero too.
+fn row_of_fsi(r: &crate::fsi_out::FsiRow) -> Row {
+    Row {
+        t_s: r.t_s,
+        x_m: r.x_m,
+        y_m: r.y_m,
+        z_m: r.altitude_m,
+        vx_mps: r.vx_mps,
+        vy_mps: r.vy_mps,
+        vz_mps: r.vz_mps,
+        airspeed_mps: r.speed_mps,
+        line_force_n: r.line_force_n,
+        canopy_force_n: r.drag_n,
+        canopy_cd: r.cd,
+        canopy_cm: r.cm,
+        inflation: f64::NAN,
+        ..Row::default()
+    }
+}
+
+/// `drop` with `drop.opening = "fsi"` (see the module docs).
+fn run_fsi_drop(
+    inputs: FlightInputs,
+    loaded: &Loaded<Config>,
+    ctx: &RunContext,
+) -> Result<serde_json::Value, SimError> {
+    use paradyn_flight::{simulate_from, RunSettings};
+    let cfg = &loaded.config;
+    let start = Instant::now();
+    let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
+    let model = inputs.model();
+    let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
+    let ch = FlightChannels::open(&mut rec, &loaded.resolved_toml)?;
+    ch.log(&mut rec, 0.0, LogLevel::Info, "drop started (FSI opening)");
+    let z0 = inputs.flight.initial.altitude_m;
+    ctx.progress.start("drop", z0);
+    struct Obs {
+        rows: Vec<Row>,
+        write_error: Option<paradyn_record::Error>,
+        at_line_stretch: bool,
+    }
+    let mut obs = Obs {
+        rows: Vec::with_capacity(4096),
+        write_error: None,
+        at_line_stretch: false,
+    };
+    let observe =
+        |obs: &mut Obs, s: &Sample, stop_at_ls: bool, rec: &mut McapRecorder| -> Control {
+            match ch.write(rec, s) {
+                Ok(row) => obs.rows.push(row),
+                Err(e) => {
+                    obs.write_error = Some(e);
+                    return Control::Stop;
+                }
+            }
+            let z = s.state.position().z;
+            ctx.progress
+                .update(z0 - z, &format!("t = {:.1} s, altitude {:.0} m", s.t, z));
+            if stop_at_ls && s.state.line_stretch_time_s.is_some() {
+                obs.at_line_stretch = true;
+                return Control::Stop;
+            }
+            if ctx.interrupted() {
+                Control::Stop
+            } else {
+                Control::Continue
+            }
+        };
+    // 1. Release to line stretch.
+    let o1 = simulate(&model, &inputs.flight, |s| {
+        observe(&mut obs, s, true, &mut rec)
+    });
+    if let Some(e) = obs.write_error.take() {
+        return Err(out(e));
+    }
+    let mut fsi_summary = serde_json::Map::new();
+    let mut failure: Option<String> = None;
+    let mut outcome = o1.clone();
+    if obs.at_line_stretch {
+        // 2. The coupled opening.
+        let s1 = o1.final_state;
+        let mesh = paradyn_canopy::CanopyMesh::generate(&cfg.canopy, &cfg.lines);
+        let folded = mesh.folded.clone();
+        let (o, v) = (s1.position(), s1.velocity());
+        let mut sys = crate::fsi::FsiSystem::new(
+            cfg,
+            &cfg.fsi,
+            &inputs,
+            mesh,
+            &folded,
+            o.into(),
+            v.into(),
+            o.z,
+            cfg.wind.velocity_mps,
+            crate::fsi::PayloadMode::Free,
+            &[],
+        )?;
+        ch.log(
+            &mut rec,
+            s1.t,
+            LogLevel::Info,
+            &format!(
+                "line stretch: coupled opening from t = {:.3} s at {:.1} m/s",
+                s1.t,
+                v.norm()
+            ),
+        );
+        let mut frec =
+            crate::fsi_out::FsiRecorder::attach(ctx, rec, "inflation.csv", Some(ch.log_channel()))?;
+        let run = crate::inflate_cmd::run_inflation(
+            &mut sys,
+            &cfg.fsi,
+            cfg.inflate.t_end_s,
+            cfg.inflate.dt_max_s,
+            s1.t,
+            ctx,
+            &mut frec,
+        )?;
+        rec = frec.detach()?;
+        obs.rows.extend(run.rows.iter().map(row_of_fsi));
+        let rho = sys.fluid.ambient().rho;
+        let fig = crate::inflate_cmd::inflation_figures(&run.rows, rho);
+        fsi_summary.insert("fsi_start_time_s".into(), json!(s1.t));
+        fsi_summary.insert("fsi_end_time_s".into(), json!(s1.t + sys.time_s()));
+        fsi_summary.insert("fsi_coupled_steps".into(), json!(run.steps));
+        fsi_summary.insert("fsi_fill_time_s".into(), json!(fig.fill_time_s - s1.t));
+        fsi_summary.insert("fsi_peak_line_force_n".into(), json!(fig.peak_line_force_n));
+        fsi_summary.insert("fsi_wall_time_s".into(), json!(run.wall));
+        failure = run.failure.clone();
+        if failure.is_none() && !run.interrupted {
+            // 3. Hand over to the 9DOF model, fully inflated.
+            let t2 = s1.t + sys.time_s();
+            let mut s2 = paradyn_flight::State::new(
+                t2,
+                sys.o_m.into(),
+                sys.v_o_mps.into(),
+                paradyn_core::frames::world_from_descent(),
+                s1.q_payload(),
+                paradyn_core::Vec3::zeros(),
+                s1.omega_payload(),
+            );
+            s2.line_stretch_time_s = Some(t2 - inputs.flight.inflation.fill_time_s);
+            let o3 = simulate_from(&model, &RunSettings::from_params(&inputs.flight), s2, |s| {
+                observe(&mut obs, s, false, &mut rec)
+            });
+            if let Some(e) = obs.write_error.take() {
+                return Err(out(e));
+            }
+            let peak = fig.peak_line_force_n.max(o1.max_line_force_n);
+            outcome = o3;
+            outcome.line_stretch_time_s = o1.line_stretch_time_s;
+            if peak > outcome.max_line_force_n {
+                outcome.max_line_force_n = peak;
+                outcome.max_line_force_time_s = if fig.peak_line_force_n >= o1.max_line_force_n {
+                    fig.peak_line_force_t_s
+                } else {
+                    o1.max_line_force_time_s
+                };
+            }
+        } else if run.interrupted {
+            outcome.reason = StopReason::Stopped;
+        }
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let mut summary = flight_summary(&inputs, &outcome, wall);
+    if let serde_json::Value::Object(m) = &mut summary {
+        m.insert("opening".into(), json!("fsi"));
+        m.extend(fsi_summary);
+        m.insert("diverged".into(), json!(failure.is_some()));
+    }
+    let mut rows = obs.rows;
+    let t_last = rows.last().map_or(0.0, |r| r.t_s);
+    let msg = match (&failure, outcome.reason) {
+        (Some(f), _) => format!("coupled opening diverged: {f}"),
+        (None, StopReason::Landed) => format!(
+            "landed at t = {:.3} s",
+            outcome.landing_time_s.unwrap_or(f64::NAN)
+        ),
+        (None, StopReason::MaxTime) => "stopped at flight.max_time_s before landing".to_string(),
+        (None, StopReason::Stopped) => "interrupted by the user".to_string(),
+        (None, StopReason::NonFinite { t_s }) => {
+            format!("state became non-finite after t = {t_s:.6} s")
+        }
+    };
+    let level = match (&failure, outcome.reason) {
+        (Some(_), _) | (None, StopReason::NonFinite { .. }) => LogLevel::Error,
+        (None, StopReason::Landed) => LogLevel::Info,
+        _ => LogLevel::Warning,
+    };
+    ch.log(&mut rec, t_last, level, &msg);
+    rec.finish().map_err(out)?;
+    rows.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+    // A coupled-phase row at the hand-over instant gives way to the flight sample there.
+    rows.dedup_by(|later, earlier| {
+        let same = later.t_s == earlier.t_s;
+        if same {
+            *earlier = *later;
+        }
+        same
+    });
+    write_flight_tables(ctx, &rows, cfg.output.plots)?;
+    paradyn_record::rundir::write_atomic(
+        &ctx.path("summary.json"),
+        serde_json::to_string_pretty(&summary)
+            .expect("summary serialises")
+            .as_bytes(),
+    )
+    .map_err(out)?;
+    match (failure, outcome.reason) {
+        (Some(f), _) => Err(SimError::Diverged(f)),
+        (None, StopReason::Stopped) => Err(SimError::Interrupted),
+        (None, StopReason::NonFinite { .. }) => Err(SimError::Diverged(msg)),
+        _ => Ok(summary),
     }
 }

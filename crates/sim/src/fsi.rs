@@ -181,6 +181,10 @@ pub struct FsiSystem {
     pub v_o_mps: [f64; 3],
     /// How O moves.
     pub mode: PayloadMode,
+    /// Reference area for coefficients (S0), m^2.
+    pub reference_area_m2: f64,
+    /// Reference length for moments (Dc), m.
+    pub reference_length_m: f64,
     ws: Workspace,
     loads: Loads,
     geom: NodeGeometry,
@@ -270,6 +274,8 @@ impl FsiSystem {
             o_m,
             v_o_mps,
             mode,
+            reference_area_m2: cfg.canopy.nominal_area_m2(),
+            reference_length_m: dc,
             ws,
             loads,
             geom: NodeGeometry::new(n),

@@ -17,6 +17,11 @@ pub struct FsiRow {
     pub t_s: f64,
     pub alpha_deg: f64,
     pub altitude_m: f64,
+    pub x_m: f64,
+    pub y_m: f64,
+    pub vx_mps: f64,
+    pub vy_mps: f64,
+    pub vz_mps: f64,
     pub speed_mps: f64,
     pub projected_area_m2: f64,
     pub drag_n: f64,
@@ -35,10 +40,15 @@ pub struct FsiRow {
 }
 
 /// CSV columns, in the order of [`FsiRow`].
-pub const COLUMNS: [&str; 18] = [
+pub const COLUMNS: [&str; 23] = [
     "t_s",
     "alpha_deg",
     "altitude_m",
+    "x_m",
+    "y_m",
+    "vx_mps",
+    "vy_mps",
+    "vz_mps",
     "speed_mps",
     "projected_area_m2",
     "drag_n",
@@ -57,11 +67,16 @@ pub const COLUMNS: [&str; 18] = [
 ];
 
 impl FsiRow {
-    fn cells(&self) -> [f64; 18] {
+    fn cells(&self) -> [f64; 23] {
         [
             self.t_s,
             self.alpha_deg,
             self.altitude_m,
+            self.x_m,
+            self.y_m,
+            self.vx_mps,
+            self.vy_mps,
+            self.vz_mps,
             self.speed_mps,
             self.projected_area_m2,
             self.drag_n,
@@ -100,6 +115,11 @@ impl FsiRow {
             t_s: r.t_s,
             alpha_deg,
             altitude_m: sys.o_m[2],
+            x_m: sys.o_m[0],
+            y_m: sys.o_m[1],
+            vx_mps: sys.v_o_mps[0],
+            vy_mps: sys.v_o_mps[1],
+            vz_mps: sys.v_o_mps[2],
             speed_mps: speed,
             projected_area_m2: sys.projected_area_m2(),
             drag_n: drag,
@@ -141,6 +161,18 @@ impl FsiRecorder {
     pub fn open(ctx: &RunContext, resolved_toml: &str, csv_name: &str) -> Result<Self, SimError> {
         let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
         rec.config_toml(resolved_toml).map_err(out)?;
+        Self::attach(ctx, rec, csv_name, None)
+    }
+
+    /// Record into an open MCAP recorder (which already holds the config) and the CSV
+    /// `csv_name`; create `vtk/`. [`FsiRecorder::detach`] hands the recorder back. `log` is an
+    /// existing `/log` channel to share (else one is added).
+    pub fn attach(
+        ctx: &RunContext,
+        mut rec: McapRecorder,
+        csv_name: &str,
+        log: Option<ChannelId>,
+    ) -> Result<Self, SimError> {
         let state_ch = rec
             .add_channel(
                 "/fsi/state",
@@ -148,9 +180,12 @@ impl FsiRecorder {
                 &schema_from_example("paradyn.FsiState", &FsiRow::default()).map_err(out)?,
             )
             .map_err(out)?;
-        let log_ch = rec
-            .add_foxglove_channel("/log", foxglove::LOG)
-            .map_err(out)?;
+        let log_ch = match log {
+            Some(c) => c,
+            None => rec
+                .add_foxglove_channel("/log", foxglove::LOG)
+                .map_err(out)?,
+        };
         let csv = CsvWriter::create(ctx.path(csv_name), &COLUMNS).map_err(out)?;
         std::fs::create_dir_all(ctx.path("vtk")).map_err(|e| SimError::Output(e.to_string()))?;
         Ok(Self {
@@ -215,9 +250,15 @@ impl FsiRecorder {
     }
 
     /// Flush the CSV and finish the MCAP (summary, CRCs).
-    pub fn finish(mut self) -> Result<(), SimError> {
+    pub fn finish(self) -> Result<(), SimError> {
+        let mut rec = self.detach()?;
+        rec.finish().map_err(out)
+    }
+
+    /// Flush the CSV and hand back the MCAP recorder, still open.
+    pub fn detach(self) -> Result<McapRecorder, SimError> {
         self.csv.finish().map_err(out)?;
-        self.rec.finish().map_err(out)
+        Ok(self.rec)
     }
 }
 

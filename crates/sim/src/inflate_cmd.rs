@@ -135,6 +135,110 @@ pub fn inflation_figures(rows: &[FsiRow], rho: f64) -> InflationFigures {
     }
 }
 
+/// What [`run_inflation`] did.
+pub struct InflationRun {
+    /// Recorded rows (times offset as asked).
+    pub rows: Vec<FsiRow>,
+    /// Coupled steps.
+    pub steps: usize,
+    /// A fault that stopped the run.
+    pub failure: Option<String>,
+    /// Stopped by the user.
+    pub interrupted: bool,
+    /// Largest penetration, m.
+    pub max_pen: f64,
+    /// Most structural substeps in a step.
+    pub max_sub: usize,
+    /// Wall time, s.
+    pub wall: f64,
+}
+
+/// Advance `sys` to its time `t_end` (s) in coupled steps of at most `dt_max`, recording rows
+/// (times plus `t_offset`) and snapshots into `rec`; stops early on a fault or Ctrl-C.
+pub fn run_inflation(
+    sys: &mut FsiSystem,
+    fsi: &crate::fsi::FsiParams,
+    t_end: f64,
+    dt_max: f64,
+    t_offset: f64,
+    ctx: &RunContext,
+    rec: &mut FsiRecorder,
+) -> Result<InflationRun, SimError> {
+    let (s0, dc) = (sys.reference_area_m2, sys.reference_length_m);
+    let start = std::time::Instant::now();
+    rec.canopy_snapshot(ctx, sys)?;
+    if fsi.fluid_snapshots > 0 {
+        rec.fluid_snapshot(ctx, sys)?;
+    }
+    ctx.progress.start("inflate", 1000.0);
+    let (mut k_canopy, mut k_fluid) = (1usize, 1usize);
+    let mut rows: Vec<FsiRow> = Vec::new();
+    let mut steps = 0usize;
+    let mut failure: Option<String> = None;
+    let mut interrupted = false;
+    let mut max_pen = 0.0f64;
+    let mut max_sub = 0usize;
+    while sys.time_s() < t_end * (1.0 - 1e-12) {
+        let r = sys.step(dt_max.min(t_end - sys.time_s()));
+        steps += 1;
+        max_pen = max_pen.max(r.coupling.max_penetration_m);
+        max_sub = max_sub.max(r.substeps);
+        if let Some(f) = r.fault {
+            failure = Some(format!(
+                "{f} at t = {:.6} s, step {steps} (fluid cell {:?}, structure node {:?})",
+                r.t_s, r.fluid_problem, r.structure_node
+            ));
+        }
+        if steps % fsi.record_every_steps == 0 || failure.is_some() {
+            let mut row = FsiRow::of(sys, &r, 0.0, s0, dc);
+            row.t_s += t_offset;
+            rec.row(&row)?;
+            rows.push(row);
+        }
+        let frac = sys.time_s() / t_end;
+        if snapshot_due(fsi.canopy_snapshots, k_canopy, frac) {
+            rec.canopy_snapshot(ctx, sys)?;
+            k_canopy += 1;
+        }
+        if snapshot_due(fsi.fluid_snapshots, k_fluid, frac) {
+            rec.fluid_snapshot(ctx, sys)?;
+            k_fluid += 1;
+        }
+        ctx.progress.update(
+            1000.0 * frac.min(1.0),
+            &format!(
+                "t = {:.3} s, area {:.1} m2",
+                sys.time_s(),
+                rows.last().map_or(0.0, |r| r.projected_area_m2)
+            ),
+        );
+        if failure.is_some() {
+            break;
+        }
+        if ctx.interrupted() {
+            interrupted = true;
+            break;
+        }
+    }
+    ctx.progress.finish();
+    if fsi.canopy_snapshots > 1 {
+        rec.canopy_snapshot(ctx, sys)?;
+    }
+    if fsi.fluid_snapshots > 1 {
+        rec.fluid_snapshot(ctx, sys)?;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    Ok(InflationRun {
+        rows,
+        steps,
+        failure,
+        interrupted,
+        max_pen,
+        max_sub,
+        wall,
+    })
+}
+
 impl Scenario for InflateScenario {
     type Config = Config;
     type Prepared = InflateRun;
@@ -177,68 +281,15 @@ impl Scenario for InflateScenario {
         let (s0, dc) = (cfg.canopy.nominal_area_m2(), cfg.canopy.dc());
         let rho = sys.fluid.ambient().rho;
         let mut rec = FsiRecorder::open(ctx, &loaded.resolved_toml, "inflation.csv")?;
-        let start = std::time::Instant::now();
-        rec.canopy_snapshot(ctx, &sys)?;
-        if fsi.fluid_snapshots > 0 {
-            rec.fluid_snapshot(ctx, &sys)?;
-        }
-        ctx.progress.start("inflate", 1000.0);
-        let (mut k_canopy, mut k_fluid) = (1usize, 1usize);
-        let mut rows: Vec<FsiRow> = Vec::new();
-        let mut steps = 0usize;
-        let mut failure: Option<String> = None;
-        let mut interrupted = false;
-        let mut max_pen = 0.0f64;
-        let mut max_sub = 0usize;
-        while sys.time_s() < ip.t_end_s * (1.0 - 1e-12) {
-            let r = sys.step(ip.dt_max_s.min(ip.t_end_s - sys.time_s()));
-            steps += 1;
-            max_pen = max_pen.max(r.coupling.max_penetration_m);
-            max_sub = max_sub.max(r.substeps);
-            if let Some(f) = r.fault {
-                failure = Some(format!(
-                    "{f} at t = {:.6} s, step {steps} (fluid cell {:?}, structure node {:?})",
-                    r.t_s, r.fluid_problem, r.structure_node
-                ));
-            }
-            if steps % fsi.record_every_steps == 0 || failure.is_some() {
-                let row = FsiRow::of(&sys, &r, 0.0, s0, dc);
-                rec.row(&row)?;
-                rows.push(row);
-            }
-            let frac = sys.time_s() / ip.t_end_s;
-            if snapshot_due(fsi.canopy_snapshots, k_canopy, frac) {
-                rec.canopy_snapshot(ctx, &sys)?;
-                k_canopy += 1;
-            }
-            if snapshot_due(fsi.fluid_snapshots, k_fluid, frac) {
-                rec.fluid_snapshot(ctx, &sys)?;
-                k_fluid += 1;
-            }
-            ctx.progress.update(
-                1000.0 * frac.min(1.0),
-                &format!(
-                    "t = {:.3} s, area {:.1} m2",
-                    sys.time_s(),
-                    rows.last().map_or(0.0, |r| r.projected_area_m2)
-                ),
-            );
-            if failure.is_some() {
-                break;
-            }
-            if ctx.interrupted() {
-                interrupted = true;
-                break;
-            }
-        }
-        ctx.progress.finish();
-        if fsi.canopy_snapshots > 1 {
-            rec.canopy_snapshot(ctx, &sys)?;
-        }
-        if fsi.fluid_snapshots > 1 {
-            rec.fluid_snapshot(ctx, &sys)?;
-        }
-        let wall = start.elapsed().as_secs_f64();
+        let InflationRun {
+            rows,
+            steps,
+            failure,
+            interrupted,
+            max_pen,
+            max_sub,
+            wall,
+        } = run_inflation(&mut sys, fsi, ip.t_end_s, ip.dt_max_s, 0.0, ctx, &mut rec)?;
         let fig = inflation_figures(&rows, rho);
         let q_ls = 0.5 * rho * ip.speed_mps * ip.speed_mps;
         let cells = sys.fluid.grid().n_cells();

@@ -46,6 +46,8 @@ pub struct Config {
     pub inflate: crate::inflate_cmd::InflateParams,
     /// `paradyn coeffs`: angles of attack, speed, averaging window.
     pub coeffs: crate::coeffs_cmd::CoeffsParams,
+    /// `paradyn drop`: the opening model.
+    pub drop: crate::drop::DropParams,
 }
 
 /// Config section `mesh` (the `paradyn mesh` command).
