@@ -508,3 +508,36 @@ fn mesh_import_checks_the_file() {
         "bad.k:4",
     );
 }
+
+#[test]
+fn a_stretched_fluid_grid_gets_rectilinear_vtk_snapshots() {
+    let d = tmp("vtr");
+    let out = d.join("run");
+    let o = run(&[
+        "fluid",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--config",
+        "solver-configs/verification/blast-3d.toml",
+        "--set",
+        "fluid.cells=[12,10,8]",
+        "--set",
+        "fluid.stretch={ratio=1.1,uniform_cells=[6,4,4]}",
+        "--set",
+        "problem.steps=3",
+        "--set",
+        "output.vtk_snapshots=2",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let pvd = std::fs::read_to_string(out.join("fluid.pvd")).unwrap();
+    assert_eq!(pvd.matches(".vtr").count(), 2, "{pvd}");
+    let vtr = std::fs::read_to_string(out.join("vtk/fluid_0000.vtr")).unwrap();
+    assert!(vtr.contains("<RectilinearGrid WholeExtent=\"0 12 0 10 0 8\">"));
+    assert!(vtr.contains("<Coordinates>"));
+}

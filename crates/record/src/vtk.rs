@@ -80,6 +80,34 @@ impl ImageGrid {
     }
 }
 
+/// A rectilinear grid (a stretched structured grid): the face coordinates along each axis,
+/// `cells + 1` strictly increasing values per axis. Cell and point data are ordered as for
+/// [`ImageGrid`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RectilinearGrid<'a> {
+    /// Face coordinates along x, m.
+    pub x: &'a [f64],
+    /// Face coordinates along y, m.
+    pub y: &'a [f64],
+    /// Face coordinates along z, m.
+    pub z: &'a [f64],
+}
+
+impl RectilinearGrid<'_> {
+    /// Cells per axis.
+    pub fn cells(&self) -> [usize; 3] {
+        [self.x, self.y, self.z].map(|a| a.len().saturating_sub(1))
+    }
+
+    pub fn cell_count(&self) -> usize {
+        self.cells().iter().product()
+    }
+
+    pub fn point_count(&self) -> usize {
+        self.x.len() * self.y.len() * self.z.len()
+    }
+}
+
 /// Points with triangle and line (2-node) cells. Cells are numbered triangles first, then
 /// lines, and cell data follow that order.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -288,6 +316,44 @@ pub fn write_vti(
     doc.fields("PointData", point_data, 6);
     doc.fields("CellData", cell_data, 6);
     doc.xml.push_str("    </Piece>\n  </ImageData>\n");
+    doc.write(path)
+}
+
+/// Writes a `.vtr` RectilinearGrid file (for stretched grids) with cell and point data.
+pub fn write_vtr(
+    path: impl AsRef<Path>,
+    grid: &RectilinearGrid<'_>,
+    cell_data: &[DataArray<'_>],
+    point_data: &[DataArray<'_>],
+    encoding: Encoding,
+) -> Result<()> {
+    let path = path.as_ref();
+    for (name, a) in [("x", grid.x), ("y", grid.y), ("z", grid.z)] {
+        let ok =
+            a.len() >= 2 && a.iter().all(|v| v.is_finite()) && a.windows(2).all(|w| w[1] > w[0]);
+        if !ok {
+            return Err(Error::InvalidInput(format!(
+                "{}: {name} coordinates need at least two finite, strictly increasing values, got {} values",
+                path.display(),
+                a.len()
+            )));
+        }
+    }
+    check_arrays(path, "cell", cell_data, grid.cell_count())?;
+    check_arrays(path, "point", point_data, grid.point_count())?;
+    let [nx, ny, nz] = grid.cells();
+    let extent = format!("0 {nx} 0 {ny} 0 {nz}");
+    let mut doc = Doc::new("RectilinearGrid", encoding);
+    let _ = writeln!(doc.xml, "  <RectilinearGrid WholeExtent=\"{extent}\">");
+    let _ = writeln!(doc.xml, "    <Piece Extent=\"{extent}\">");
+    doc.fields("PointData", point_data, 6);
+    doc.fields("CellData", cell_data, 6);
+    doc.xml.push_str("      <Coordinates>\n");
+    for (name, a) in [("x", grid.x), ("y", grid.y), ("z", grid.z)] {
+        doc.array(name, 1, Values::F64(a), 8);
+    }
+    doc.xml
+        .push_str("      </Coordinates>\n    </Piece>\n  </RectilinearGrid>\n");
     doc.write(path)
 }
 

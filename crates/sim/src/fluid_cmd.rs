@@ -1,12 +1,15 @@
 //! `paradyn fluid`: fluid-only verification problems (`problem.kind` = riemann, blast, vortex,
-//! uniform). Outputs: `summary.json`, `lineout.csv`, VTK ImageData snapshots with a `.pvd`
+//! uniform). Outputs: `summary.json`, `lineout.csv`, VTK snapshots (ImageData `.vti`, or
+//! RectilinearGrid `.vtr` on a stretched grid) with a `.pvd`
 //! series, `run.mcap` (`/fluid/diagnostics`, `/log`, config metadata).
 
 use paradyn_core::InputError;
 use paradyn_fluid::{cell_fields, lineout, Flow, Fluid, Params, Problem, ProblemConfig, Setup};
 use paradyn_record::mcap::foxglove::{self, Log, LogLevel, Time};
 use paradyn_record::mcap::{ns_from_secs, schema_from_example, McapRecorder};
-use paradyn_record::vtk::{write_vti, DataArray, Encoding, ImageGrid, PvdSeries};
+use paradyn_record::vtk::{
+    write_vti, write_vtr, DataArray, Encoding, ImageGrid, PvdSeries, RectilinearGrid,
+};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
@@ -107,29 +110,55 @@ pub(crate) fn write_snapshot(
 ) -> Result<(), SimError> {
     let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
     let f = cell_fields(fluid.grid(), fluid.state());
-    let name = format!("fluid_{k:04}.vti");
+    // ImageData for a uniform grid, RectilinearGrid (its face coordinates) for a stretched one.
+    let name = format!("fluid_{k:04}.{}", if f.uniform { "vti" } else { "vtr" });
     let vel: Vec<[f64; 3]> = f
         .velocity
         .chunks_exact(3)
         .map(|c| [c[0], c[1], c[2]])
         .collect();
-    let grid = ImageGrid {
-        cells: f.dims,
-        origin: f.lower_corner_m,
-        spacing: f.spacing_m,
-    };
-    write_vti(
-        ctx.path("vtk").join(&name),
-        &grid,
-        &[
-            DataArray::scalar("density", &f.density),
-            DataArray::vector("velocity", &vel),
-            DataArray::scalar("pressure", &f.pressure),
-        ],
-        &[],
-        Encoding::Base64,
-    )
-    .map_err(out)?;
+    let arrays = [
+        DataArray::scalar("density", &f.density),
+        DataArray::vector("velocity", &vel),
+        DataArray::scalar("pressure", &f.pressure),
+    ];
+    if f.uniform {
+        let grid = ImageGrid {
+            cells: f.dims,
+            origin: f.lower_corner_m,
+            spacing: f.spacing_m,
+        };
+        write_vti(
+            ctx.path("vtk").join(&name),
+            &grid,
+            &arrays,
+            &[],
+            Encoding::Base64,
+        )
+        .map_err(out)?;
+    } else {
+        let o = fluid.state().origin_m;
+        let faces: [Vec<f64>; 3] = std::array::from_fn(|d| {
+            fluid.grid().axes[d]
+                .faces
+                .iter()
+                .map(|x| o[d] + x)
+                .collect()
+        });
+        let grid = RectilinearGrid {
+            x: &faces[0],
+            y: &faces[1],
+            z: &faces[2],
+        };
+        write_vtr(
+            ctx.path("vtk").join(&name),
+            &grid,
+            &arrays,
+            &[],
+            Encoding::Base64,
+        )
+        .map_err(out)?;
+    }
     pvd.push(fluid.state().t_s, format!("vtk/{name}"))
         .map_err(out)
 }
@@ -162,22 +191,7 @@ impl Scenario for FluidScenario {
         let log_ch = rec
             .add_foxglove_channel("/log", foxglove::LOG)
             .map_err(out)?;
-        // ImageData needs uniform spacing; a stretched grid would be drawn wrongly, so it gets no
-        // VTK snapshots (the lineout and MCAP still carry the solution).
-        let uniform = cell_fields(setup.fluid.grid(), setup.fluid.state()).uniform;
-        let snaps = if uniform { cfg.output.vtk_snapshots } else { 0 };
-        if !uniform && cfg.output.vtk_snapshots > 0 {
-            let _ = rec.write(
-                log_ch,
-                0,
-                &Log::new(
-                    Time::from_ns(0),
-                    LogLevel::Warning,
-                    "paradyn.fluid",
-                    "stretched grid: VTK ImageData snapshots skipped",
-                ),
-            );
-        }
+        let snaps = cfg.output.vtk_snapshots;
         let mut pvd = PvdSeries::new(ctx.path("fluid.pvd"));
         if snaps > 0 {
             std::fs::create_dir_all(ctx.path("vtk"))

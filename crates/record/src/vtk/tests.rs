@@ -363,3 +363,71 @@ fn sample_files_for_review() {
         pvd.push(pvd.entries().len() as f64 * 0.1, &f).unwrap();
     }
 }
+
+#[test]
+fn vtr_carries_the_coordinates_and_data_bit_identical() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("fluid.vtr");
+    let (x, y, z) = (
+        vec![-2.0, -0.9, 0.0, 0.9, 2.0],
+        vec![0.0, 0.5, 1.5],
+        vec![10.0, 10.25, 10.75],
+    );
+    let g = RectilinearGrid {
+        x: &x,
+        y: &y,
+        z: &z,
+    };
+    assert_eq!(g.cells(), [4, 2, 2]);
+    let (rho, p, v) = cell_fields(g.cell_count());
+    write_vtr(
+        &path,
+        &g,
+        &[
+            DataArray::scalar("density", &rho),
+            DataArray::scalar("pressure", &p),
+            DataArray::vector("velocity", &v),
+        ],
+        &[],
+        Encoding::Base64,
+    )
+    .unwrap();
+    let xml = std::fs::read_to_string(&path).unwrap();
+    let doc = roxmltree::Document::parse(&xml).unwrap();
+    let rg = doc
+        .descendants()
+        .find(|n| n.has_tag_name("RectilinearGrid"))
+        .unwrap();
+    assert_eq!(rg.attribute("WholeExtent"), Some("0 4 0 2 0 2"));
+    assert!(doc.descendants().any(|n| n.has_tag_name("Coordinates")));
+    let arrays = inline_arrays(&xml);
+    let names: Vec<&str> = arrays.iter().map(|a| a.0.as_str()).collect();
+    assert_eq!(names, ["density", "pressure", "velocity", "x", "y", "z"]);
+    assert_eq!(f64s(&arrays[1].3), bits(&p));
+    assert_eq!(f64s(&arrays[2].3), bits(v.as_flattened()));
+    assert_eq!(f64s(&arrays[3].3), bits(&x));
+    assert_eq!(f64s(&arrays[5].3), bits(&z));
+    // Coordinates that do not increase, and data of the wrong length, are errors.
+    let bad = [0.0, 0.0];
+    let e = write_vtr(
+        &path,
+        &RectilinearGrid {
+            x: &bad,
+            y: &y,
+            z: &z,
+        },
+        &[],
+        &[],
+        Encoding::Base64,
+    );
+    assert!(e.unwrap_err().to_string().contains("x coordinates"));
+    let short = vec![1.0; 3];
+    assert!(write_vtr(
+        &path,
+        &g,
+        &[DataArray::scalar("density", &short)],
+        &[],
+        Encoding::Base64
+    )
+    .is_err());
+}
