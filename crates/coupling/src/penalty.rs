@@ -90,7 +90,7 @@
 
 use paradyn_canopy::Loads;
 use paradyn_core::error::check;
-use paradyn_core::{InputResult, Vec3};
+use paradyn_core::InputResult;
 use paradyn_fluid::Fluid;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -504,23 +504,26 @@ impl Penalty {
                         *d = 0.0;
                         return;
                     };
-                    let (Some(mut smp), Some(tri)) = (
-                        paradyn_fluid::sample(grid, fstate, Vec3::new(x[0], x[1], x[2])),
-                        paradyn_fluid::trilinear_cells(grid, local),
-                    ) else {
-                        *status = ST_OUTSIDE;
-                        *d = 0.0;
-                        return;
+                    // The fluid state where the reaction will go (see the module docs).
+                    let smp = match prm.deposit {
+                        Deposit::Cell => {
+                            let q = fstate.prim(grid.idx(ijk[0], ijk[1], ijk[2]));
+                            paradyn_fluid::Sample {
+                                rho: q[0],
+                                velocity: [q[1], q[2], q[3]],
+                                p: q[4],
+                            }
+                        }
+                        Deposit::Trilinear => {
+                            let Some(tri) = paradyn_fluid::trilinear_cells(grid, local) else {
+                                *status = ST_OUTSIDE;
+                                *d = 0.0;
+                                return;
+                            };
+                            *corners = tri.map(|(k, wgt)| (k as u32, wgt));
+                            paradyn_fluid::sample_cells(fstate, &tri)
+                        }
                     };
-                    if prm.deposit == Deposit::Cell {
-                        // Consistent with the deposit: the containing cell's own state.
-                        let q = fstate.prim(grid.idx(ijk[0], ijk[1], ijk[2]));
-                        smp = paradyn_fluid::Sample {
-                            rho: q[0],
-                            velocity: [q[1], q[2], q[3]],
-                            p: q[4],
-                        };
-                    }
                     let vol = grid.volume(ijk[0], ijk[1], ijk[2]);
                     let bulk = gamma * smp.p;
                     let k_per_a = prm.penalty_factor * bulk * area / vol;
@@ -545,7 +548,6 @@ impl Penalty {
                     *vf = v_f;
                     *stiff = k_per_a * area;
                     *cell = grid.idx(ijk[0], ijk[1], ijk[2]) as u32;
-                    *corners = tri.map(|(k, wgt)| (k as u32, wgt));
                     *status = ST_OK;
                 },
             );

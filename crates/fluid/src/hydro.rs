@@ -670,8 +670,13 @@ pub fn trilinear_cells(grid: &Grid, local: [f64; 3]) -> Option<[(usize, f64); 8]
 pub fn sample(grid: &Grid, state: &State, point: Vec3) -> Option<Sample> {
     let o = state.origin_m;
     let cells = trilinear_cells(grid, [point.x - o[0], point.y - o[1], point.z - o[2]])?;
+    Some(sample_cells(state, &cells))
+}
+
+/// The weighted sum of the primitives of `cells` (the output of [`trilinear_cells`]).
+pub fn sample_cells(state: &State, cells: &[(usize, f64); 8]) -> Sample {
     let mut acc = [0.0; NVAR];
-    for (c, wgt) in cells {
+    for &(c, wgt) in cells {
         if wgt == 0.0 {
             continue;
         }
@@ -680,11 +685,11 @@ pub fn sample(grid: &Grid, state: &State, point: Vec3) -> Option<Sample> {
             acc[v] += wgt * q[v];
         }
     }
-    Some(Sample {
+    Sample {
         rho: acc[0],
         velocity: [acc[1], acc[2], acc[3]],
         p: acc[4],
-    })
+    }
 }
 
 /// Local-to-global primitive index for faces normal to axis `d`: local

@@ -65,7 +65,7 @@ pub const IVZ: usize = 3;
 pub const IPR: usize = 4;
 
 pub use grid::{Axis, Grid, NGHOST};
-pub use hydro::{sample, trilinear_cells, CellFault, CellProblem, Fluid, StepReport};
+pub use hydro::{sample, sample_cells, trilinear_cells, CellFault, CellProblem, Fluid, StepReport};
 pub use output::{cell_fields, CellFields};
 pub use params::{
     Boundaries, Boundary, Cells, Integrator, Limiter, LowMachFix, Params, RiemannSolver, Stretch,

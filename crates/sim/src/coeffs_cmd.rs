@@ -148,15 +148,13 @@ pub fn run_angle(
     mesh: &CanopyMesh,
     alpha_deg: f64,
     ctx: &RunContext,
-    rec: &mut Option<&mut FsiRecorder>,
+    rec: &mut FsiRecorder,
     t_offset: f64,
 ) -> Result<AngleResult, SimError> {
     let cp = &cfg.coeffs;
     let (s0, dc) = (cfg.canopy.nominal_area_m2(), cfg.canopy.dc());
     let dir = FsiSystem::velocity_direction(alpha_deg.to_radians());
     let v = dir.map(|d| d * cp.speed_mps);
-    let mut held: Vec<u32> = mesh.vent.clone();
-    held.sort_unstable();
     let mut sys = FsiSystem::new(
         cfg,
         &cfg.fsi,
@@ -165,10 +163,9 @@ pub fn run_angle(
         &mesh.inflated,
         [0.0, 0.0, cp.altitude_m],
         v,
-        cp.altitude_m,
         [0.0; 3],
         PayloadMode::Fixed,
-        &held,
+        &mesh.vent,
     )?;
     let (mut cd, mut cl, mut cm, mut area) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut steps = 0usize;
@@ -194,24 +191,20 @@ pub fn run_angle(
             cl.push(l / (q * s0));
             area.push(row.projected_area_m2);
         }
-        if let Some(rec) = rec.as_deref_mut() {
-            if steps % cfg.fsi.record_every_steps == 0 {
-                let mut row = row;
-                row.t_s += t_offset;
-                rec.row(&row)?;
-            }
+        if steps % cfg.fsi.record_every_steps == 0 {
+            let mut row = row;
+            row.t_s += t_offset;
+            rec.row(&row)?;
         }
         if ctx.interrupted() {
             return Err(SimError::Interrupted);
         }
     }
-    if let Some(rec) = rec.as_deref_mut() {
-        if cfg.fsi.canopy_snapshots > 0 {
-            rec.canopy_snapshot(ctx, &sys)?;
-        }
-        if cfg.fsi.fluid_snapshots > 0 {
-            rec.fluid_snapshot(ctx, &sys)?;
-        }
+    if cfg.fsi.canopy_snapshots > 0 {
+        rec.canopy_snapshot(ctx, &sys)?;
+    }
+    if cfg.fsi.fluid_snapshots > 0 {
+        rec.fluid_snapshot(ctx, &sys)?;
     }
     let (cd_m, cd_s) = mean_std(&cd);
     let (cm_m, cm_s) = mean_std(&cm);
@@ -258,7 +251,7 @@ impl Scenario for CoeffsScenario {
             ctx.progress
                 .update(i as f64, &format!("alpha = {a} deg ({} of {n})", i + 1));
             let t0 = i as f64 * cp.t_end_s;
-            match run_angle(cfg, &run.inputs, &run.mesh, a, ctx, &mut Some(&mut rec), t0) {
+            match run_angle(cfg, &run.inputs, &run.mesh, a, ctx, &mut rec, t0) {
                 Ok(r) => {
                     rec.log(
                         t0 + cp.t_end_s,
@@ -363,11 +356,7 @@ impl Scenario for CoeffsScenario {
             "wall_time_s": start.elapsed().as_secs_f64(),
             "diverged": matches!(failure, Some(SimError::Diverged(_))),
         });
-        paradyn_record::rundir::write_atomic(
-            &ctx.path("summary.json"),
-            serde_json::to_string_pretty(&summary).unwrap().as_bytes(),
-        )
-        .map_err(out)?;
+        ctx.write_json("summary.json", &summary)?;
         match failure {
             Some(e) => Err(e),
             None => Ok(summary),

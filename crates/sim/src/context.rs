@@ -80,4 +80,15 @@ impl RunContext {
     pub fn path(&self, name: &str) -> PathBuf {
         self.out_dir.join(name)
     }
+
+    /// Write `v` as pretty JSON to `name` in the output directory (atomically).
+    pub fn write_json(&self, name: &str, v: &impl serde::Serialize) -> Result<(), SimError> {
+        paradyn_record::rundir::write_atomic(
+            &self.path(name),
+            serde_json::to_string_pretty(v)
+                .expect("serialises")
+                .as_bytes(),
+        )
+        .map_err(|e| SimError::Output(e.to_string()))
+    }
 }

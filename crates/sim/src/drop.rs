@@ -447,6 +447,90 @@ pub fn flight_summary(
     })
 }
 
+/// The observer of a flight run: every sample becomes a row, every `every`-th also goes to
+/// MCAP; progress every 20 samples; stops on Ctrl-C, on a write error, and (when asked) at
+/// the first sample after line stretch.
+struct FlightObserver<'a> {
+    ch: &'a FlightChannels,
+    ctx: &'a RunContext,
+    every: u64,
+    n: u64,
+    z0: f64,
+    rows: Vec<Row>,
+    write_error: Option<paradyn_record::Error>,
+    stop_at_line_stretch: bool,
+    at_line_stretch: bool,
+}
+
+impl<'a> FlightObserver<'a> {
+    fn new(ch: &'a FlightChannels, ctx: &'a RunContext, every: u32, z0: f64) -> Self {
+        Self {
+            ch,
+            ctx,
+            every: every as u64,
+            n: 0,
+            z0,
+            rows: Vec::with_capacity(4096),
+            write_error: None,
+            stop_at_line_stretch: false,
+            at_line_stretch: false,
+        }
+    }
+
+    fn observe(&mut self, rec: &mut McapRecorder, s: &Sample) -> Control {
+        if self.n % self.every == 0 {
+            match self.ch.write(rec, s) {
+                Ok(row) => self.rows.push(row),
+                Err(e) => {
+                    self.write_error = Some(e);
+                    return Control::Stop;
+                }
+            }
+        } else {
+            self.rows.push(row_of(s));
+        }
+        self.n += 1;
+        if self.n % 20 == 0 {
+            let z = s.state.position().z;
+            self.ctx.progress.update(
+                self.z0 - z,
+                &format!("t = {:.1} s, altitude {:.0} m", s.t, z),
+            );
+        }
+        if self.stop_at_line_stretch && s.state.line_stretch_time_s.is_some() {
+            self.at_line_stretch = true;
+            return Control::Stop;
+        }
+        if self.ctx.interrupted() {
+            Control::Stop
+        } else {
+            Control::Continue
+        }
+    }
+}
+
+/// The closing `/log` message of a flight outcome.
+fn stop_message(outcome: &Outcome, max_time_s: f64) -> (LogLevel, String) {
+    match outcome.reason {
+        StopReason::Landed => (
+            LogLevel::Info,
+            format!(
+                "landed at t = {:.3} s",
+                outcome.landing_time_s.unwrap_or(f64::NAN)
+            ),
+        ),
+        StopReason::MaxTime => (
+            LogLevel::Warning,
+            format!("stopped at flight.max_time_s = {max_time_s} s before landing"),
+        ),
+        StopReason::Stopped => (LogLevel::Warning, "interrupted by the user".to_string()),
+        StopReason::NonFinite { t_s } => (
+            LogLevel::Error,
+            format!("state became non-finite after t = {t_s:.6} s"),
+        ),
+    }
+}
+
 impl Scenario for DropScenario {
     type Config = Config;
     type Prepared = FlightInputs;
@@ -469,72 +553,21 @@ impl Scenario for DropScenario {
         let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
         let ch = FlightChannels::open(&mut rec, &loaded.resolved_toml)?;
         ch.log(&mut rec, 0.0, LogLevel::Info, "drop started");
-        let every = loaded.config.output.mcap_every as u64;
         let z0 = inputs.flight.initial.altitude_m;
         ctx.progress.start("drop", z0);
-        let mut rows = Vec::with_capacity(4096);
-        let mut n = 0u64;
-        let mut write_error = None;
-        let outcome = simulate(&model, &inputs.flight, |s| {
-            if n % every == 0 {
-                match ch.write(&mut rec, s) {
-                    Ok(row) => rows.push(row),
-                    Err(e) => {
-                        write_error = Some(e);
-                        return Control::Stop;
-                    }
-                }
-            } else {
-                rows.push(row_of(s));
-            }
-            n += 1;
-            if n % 20 == 0 {
-                let z = s.state.position().z;
-                ctx.progress
-                    .update(z0 - z, &format!("t = {:.1} s, altitude {:.0} m", s.t, z));
-            }
-            if ctx.interrupted() {
-                Control::Stop
-            } else {
-                Control::Continue
-            }
-        });
-        if let Some(e) = write_error {
+        let mut obs = FlightObserver::new(&ch, ctx, loaded.config.output.mcap_every, z0);
+        let outcome = simulate(&model, &inputs.flight, |s| obs.observe(&mut rec, s));
+        if let Some(e) = obs.write_error {
             return Err(out(e));
         }
+        let rows = obs.rows;
         let wall = start.elapsed().as_secs_f64();
         let summary = flight_summary(&inputs, &outcome, wall);
-        let (level, msg) = match outcome.reason {
-            StopReason::Landed => (
-                LogLevel::Info,
-                format!(
-                    "landed at t = {:.3} s",
-                    outcome.landing_time_s.unwrap_or(f64::NAN)
-                ),
-            ),
-            StopReason::MaxTime => (
-                LogLevel::Warning,
-                format!(
-                    "stopped at flight.max_time_s = {} s before landing",
-                    inputs.flight.max_time_s
-                ),
-            ),
-            StopReason::Stopped => (LogLevel::Warning, "interrupted by the user".to_string()),
-            StopReason::NonFinite { t_s } => (
-                LogLevel::Error,
-                format!("state became non-finite after t = {t_s:.6} s"),
-            ),
-        };
+        let (level, msg) = stop_message(&outcome, inputs.flight.max_time_s);
         ch.log(&mut rec, rows.last().map_or(0.0, |r| r.t_s), level, &msg);
         rec.finish().map_err(out)?;
         write_flight_tables(ctx, &rows, loaded.config.output.plots)?;
-        paradyn_record::rundir::write_atomic(
-            &ctx.path("summary.json"),
-            serde_json::to_string_pretty(&summary)
-                .expect("summary serialises")
-                .as_bytes(),
-        )
-        .map_err(out)?;
+        ctx.write_json("summary.json", &summary)?;
         match outcome.reason {
             StopReason::Stopped => Err(SimError::Interrupted),
             StopReason::NonFinite { .. } => Err(SimError::Diverged(msg)),
@@ -601,42 +634,10 @@ fn run_fsi_drop(
     ch.log(&mut rec, 0.0, LogLevel::Info, "drop started (FSI opening)");
     let z0 = inputs.flight.initial.altitude_m;
     ctx.progress.start("drop", z0);
-    struct Obs {
-        rows: Vec<Row>,
-        write_error: Option<paradyn_record::Error>,
-        at_line_stretch: bool,
-    }
-    let mut obs = Obs {
-        rows: Vec::with_capacity(4096),
-        write_error: None,
-        at_line_stretch: false,
-    };
-    let observe =
-        |obs: &mut Obs, s: &Sample, stop_at_ls: bool, rec: &mut McapRecorder| -> Control {
-            match ch.write(rec, s) {
-                Ok(row) => obs.rows.push(row),
-                Err(e) => {
-                    obs.write_error = Some(e);
-                    return Control::Stop;
-                }
-            }
-            let z = s.state.position().z;
-            ctx.progress
-                .update(z0 - z, &format!("t = {:.1} s, altitude {:.0} m", s.t, z));
-            if stop_at_ls && s.state.line_stretch_time_s.is_some() {
-                obs.at_line_stretch = true;
-                return Control::Stop;
-            }
-            if ctx.interrupted() {
-                Control::Stop
-            } else {
-                Control::Continue
-            }
-        };
+    let mut obs = FlightObserver::new(&ch, ctx, cfg.output.mcap_every, z0);
+    obs.stop_at_line_stretch = true;
     // 1. Release to line stretch.
-    let o1 = simulate(&model, &inputs.flight, |s| {
-        observe(&mut obs, s, true, &mut rec)
-    });
+    let o1 = simulate(&model, &inputs.flight, |s| obs.observe(&mut rec, s));
     if let Some(e) = obs.write_error.take() {
         return Err(out(e));
     }
@@ -657,7 +658,6 @@ fn run_fsi_drop(
             &folded,
             o.into(),
             v.into(),
-            o.z,
             cfg.wind.velocity_mps,
             crate::fsi::PayloadMode::Free,
             &[],
@@ -707,8 +707,9 @@ fn run_fsi_drop(
                 s1.omega_payload(),
             );
             s2.line_stretch_time_s = Some(t2 - inputs.flight.inflation.fill_time_s);
+            obs.stop_at_line_stretch = false;
             let o3 = simulate_from(&model, &RunSettings::from_params(&inputs.flight), s2, |s| {
-                observe(&mut obs, s, false, &mut rec)
+                obs.observe(&mut rec, s)
             });
             if let Some(e) = obs.write_error.take() {
                 return Err(out(e));
@@ -737,22 +738,9 @@ fn run_fsi_drop(
     }
     let mut rows = obs.rows;
     let t_last = rows.last().map_or(0.0, |r| r.t_s);
-    let msg = match (&failure, outcome.reason) {
-        (Some(f), _) => format!("coupled opening diverged: {f}"),
-        (None, StopReason::Landed) => format!(
-            "landed at t = {:.3} s",
-            outcome.landing_time_s.unwrap_or(f64::NAN)
-        ),
-        (None, StopReason::MaxTime) => "stopped at flight.max_time_s before landing".to_string(),
-        (None, StopReason::Stopped) => "interrupted by the user".to_string(),
-        (None, StopReason::NonFinite { t_s }) => {
-            format!("state became non-finite after t = {t_s:.6} s")
-        }
-    };
-    let level = match (&failure, outcome.reason) {
-        (Some(_), _) | (None, StopReason::NonFinite { .. }) => LogLevel::Error,
-        (None, StopReason::Landed) => LogLevel::Info,
-        _ => LogLevel::Warning,
+    let (level, msg) = match &failure {
+        Some(f) => (LogLevel::Error, format!("coupled opening diverged: {f}")),
+        None => stop_message(&outcome, inputs.flight.max_time_s),
     };
     ch.log(&mut rec, t_last, level, &msg);
     rec.finish().map_err(out)?;
@@ -766,13 +754,7 @@ fn run_fsi_drop(
         same
     });
     write_flight_tables(ctx, &rows, cfg.output.plots)?;
-    paradyn_record::rundir::write_atomic(
-        &ctx.path("summary.json"),
-        serde_json::to_string_pretty(&summary)
-            .expect("summary serialises")
-            .as_bytes(),
-    )
-    .map_err(out)?;
+    ctx.write_json("summary.json", &summary)?;
     match (failure, outcome.reason) {
         (Some(f), _) => Err(SimError::Diverged(f)),
         (None, StopReason::Stopped) => Err(SimError::Interrupted),

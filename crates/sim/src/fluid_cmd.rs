@@ -102,6 +102,11 @@ struct DiagMsg {
 /// The fluid scenario.
 pub struct FluidScenario;
 
+/// Whether snapshot `k` of `n` (first and last included) is due at run fraction `frac`.
+pub(crate) fn snapshot_due(n: usize, k: usize, frac: f64) -> bool {
+    n > 1 && k < n - 1 && frac >= k as f64 / (n - 1) as f64
+}
+
 pub(crate) fn write_snapshot(
     ctx: &RunContext,
     fluid: &Fluid,
@@ -226,7 +231,7 @@ impl Scenario for FluidScenario {
                 }
             }
             // Snapshot k is due when the run is k/(snaps-1) done; the final one is written after.
-            if snaps > 1 && next_snap < snaps - 1 && frac >= next_snap as f64 / (snaps - 1) as f64 {
+            if snapshot_due(snaps, next_snap, frac) {
                 if let Err(e) = write_snapshot(ctx, fluid, next_snap, &mut pvd) {
                     err = Some(e);
                     return Flow::Stop;
@@ -296,11 +301,7 @@ impl Scenario for FluidScenario {
             "diverged": report.diverged,
             "step_problems": report.problems.len(),
         });
-        paradyn_record::rundir::write_atomic(
-            &ctx.path("summary.json"),
-            serde_json::to_string_pretty(&summary).unwrap().as_bytes(),
-        )
-        .map_err(out)?;
+        ctx.write_json("summary.json", &summary)?;
         if report.diverged {
             Err(SimError::Diverged(msg))
         } else if report.stopped_by_callback && ctx.interrupted() {

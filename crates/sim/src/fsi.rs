@@ -225,8 +225,8 @@ fn canopy_extent(mesh: &CanopyMesh, shape: &Shape) -> ([f64; 3], [f64; 3]) {
 
 impl FsiSystem {
     /// Build the system with O at `o_m` moving at `v_o_mps` (world), the canopy in `shape`
-    /// (mesh coordinates, axis vertical: mesh axes are world axes) moving with O, the air at
-    /// `altitude_m` with `wind_mps`. `fixed_nodes` are held (they move with O at `V_O`).
+    /// (mesh coordinates, axis vertical: mesh axes are world axes) moving with O, the air of
+    /// O's altitude with `wind_mps`. `fixed_nodes` are held (they move with O at `V_O`).
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         cfg: &Config,
@@ -236,7 +236,6 @@ impl FsiSystem {
         shape: &Shape,
         o_m: [f64; 3],
         v_o_mps: [f64; 3],
-        altitude_m: f64,
         wind_mps: [f64; 3],
         mode: PayloadMode,
         fixed_nodes: &[u32],
@@ -256,7 +255,7 @@ impl FsiSystem {
         let mut fp = fsi.fluid.clone();
         fp.length_m = Some([2.0 * half, 2.0 * half, z1 - z0]);
         fp.lower_m = Some([-half, -half, z0]);
-        let fluid = Fluid::new(&fp, ambient_at(altitude_m, wind_mps), o_m)
+        let fluid = Fluid::new(&fp, ambient_at(o_m[2], wind_mps), o_m)
             .map_err(|e| e.within("fluid").within("fsi"))?;
         let n = structure.nodes();
         let penalty = Penalty::new(fsi.coupling, n)?;
@@ -403,15 +402,6 @@ impl FsiSystem {
         }
         out.t_s = self.time_s();
         out
-    }
-
-    /// The canopy's node positions as a shape (world), for VTK output.
-    pub fn shape(&self) -> Shape {
-        Shape {
-            x: self.state.x.clone(),
-            y: self.state.y.clone(),
-            z: self.state.z.clone(),
-        }
     }
 
     /// The unit vector of O's velocity for angle of attack `alpha` (rad): the canopy stays

@@ -262,7 +262,24 @@ impl FsiRecorder {
     }
 }
 
-/// Whether snapshot `k` of `n` (first and last included) is due at run fraction `frac`.
-pub fn snapshot_due(n: usize, k: usize, frac: f64) -> bool {
-    n > 1 && k < n - 1 && frac >= k as f64 / (n - 1) as f64
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The CSV header and the MCAP message name the same fields, in the struct's order.
+    #[test]
+    fn csv_columns_are_the_row_fields_in_order() {
+        let row = FsiRow {
+            t_s: 1.0,
+            ..FsiRow::default()
+        };
+        let v = serde_json::to_value(row).unwrap();
+        let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+        let mut cols = COLUMNS.to_vec();
+        keys.sort_unstable();
+        cols.sort_unstable();
+        assert_eq!(keys, cols);
+        assert_eq!(row.cells()[0], 1.0);
+        assert_eq!(row.cells().len(), COLUMNS.len());
+    }
 }

@@ -24,8 +24,9 @@ use paradyn_record::plot::{line_plot, Series};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
+use crate::fluid_cmd::snapshot_due;
 use crate::fsi::{FsiSystem, PayloadMode};
-use crate::fsi_out::{snapshot_due, FsiRecorder, FsiRow};
+use crate::fsi_out::{FsiRecorder, FsiRow};
 use crate::setup::{read_flight_inputs, Config, FlightInputs};
 use crate::{Loaded, RunContext, Scenario, SimError};
 
@@ -273,7 +274,6 @@ impl Scenario for InflateScenario {
             &shape,
             [0.0, 0.0, ip.altitude_m],
             [0.0, 0.0, -ip.speed_mps],
-            ip.altitude_m,
             wind,
             ip.payload,
             &[],
@@ -383,11 +383,7 @@ impl Scenario for InflateScenario {
             "max_penetration_over_cell": max_pen / dx_min,
             "diverged": failure.is_some(),
         });
-        paradyn_record::rundir::write_atomic(
-            &ctx.path("summary.json"),
-            serde_json::to_string_pretty(&summary).unwrap().as_bytes(),
-        )
-        .map_err(|e| SimError::Output(e.to_string()))?;
+        ctx.write_json("summary.json", &summary)?;
         if let Some(f) = failure {
             Err(SimError::Diverged(f))
         } else if interrupted {

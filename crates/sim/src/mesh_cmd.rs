@@ -121,11 +121,7 @@ impl Scenario for MeshScenario {
                 })
             }
         };
-        paradyn_record::rundir::write_atomic(
-            &ctx.path("summary.json"),
-            serde_json::to_string_pretty(&summary).unwrap().as_bytes(),
-        )
-        .map_err(|e| SimError::Output(e.to_string()))?;
+        ctx.write_json("summary.json", &summary)?;
         Ok(summary)
     }
 

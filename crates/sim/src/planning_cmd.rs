@@ -28,16 +28,6 @@ fn out(e: paradyn_record::Error) -> SimError {
     SimError::Output(e.to_string())
 }
 
-fn write_json(ctx: &RunContext, name: &str, v: &impl serde::Serialize) -> Result<(), SimError> {
-    paradyn_record::rundir::write_atomic(
-        &ctx.path(name),
-        serde_json::to_string_pretty(v)
-            .expect("serialises")
-            .as_bytes(),
-    )
-    .map_err(out)
-}
-
 /// Finalise the record and the summary of a failed planning run, and map the error.
 fn fail(ctx: &RunContext, mut rec: McapRecorder, log: ChannelId, e: PlanningError) -> SimError {
     let msg = e.to_string();
@@ -54,7 +44,7 @@ fn fail(ctx: &RunContext, mut rec: McapRecorder, log: ChannelId, e: PlanningErro
     if let Err(e) = rec.finish() {
         return out(e);
     }
-    if let Err(e) = write_json(ctx, "summary.json", &json!({ "error": msg })) {
+    if let Err(e) = ctx.write_json("summary.json", &json!({ "error": msg })) {
         return e;
     }
     planning_error(e)
@@ -124,11 +114,11 @@ impl Scenario for CarpScenario {
         ch.log(&mut rec, 0.0, LogLevel::Info, &msg);
         rec.finish().map_err(out)?;
         write_flight_tables(ctx, &rows, loaded.config.output.plots)?;
-        write_json(ctx, "carp.json", &report)?;
+        ctx.write_json("carp.json", &report)?;
         let mut summary = serde_json::to_value(report.summary()).expect("serialises");
         summary["recorded_flight_landing_m"] = json!(outcome.landing_position_m);
         summary["wall_time_s"] = json!(start.elapsed().as_secs_f64());
-        write_json(ctx, "summary.json", &summary)?;
+        ctx.write_json("summary.json", &summary)?;
         if ctx.interrupted() {
             return Err(SimError::Interrupted);
         }
@@ -228,7 +218,7 @@ impl Scenario for DispersionScenario {
         );
         rec.finish().map_err(out)?;
         if let Some(g) = &report.geojson {
-            write_json(ctx, "landings.geojson", g)?;
+            ctx.write_json("landings.geojson", g)?;
         }
         if loaded.config.output.plots && !pts.is_empty() {
             let labels: Vec<String> = report
@@ -272,7 +262,7 @@ impl Scenario for DispersionScenario {
         let mut summary = serde_json::to_value(report.summary()).expect("serialises");
         summary["wall_time_s"] = json!(start.elapsed().as_secs_f64());
         summary["threads"] = json!(rayon::current_num_threads());
-        write_json(ctx, "summary.json", &summary)?;
+        ctx.write_json("summary.json", &summary)?;
         if report.interrupted {
             return Err(SimError::Interrupted);
         }

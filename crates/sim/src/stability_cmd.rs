@@ -126,11 +126,7 @@ impl Scenario for StabilityScenario {
                 );
                 rec.finish().map_err(out)?;
                 let summary = json!({ "error": msg, "wall_time_s": run.wall_time_s });
-                paradyn_record::rundir::write_atomic(
-                    &ctx.path("summary.json"),
-                    serde_json::to_string_pretty(&summary).unwrap().as_bytes(),
-                )
-                .map_err(out)?;
+                ctx.write_json("summary.json", &summary)?;
                 return Err(SimError::Diverged(msg));
             }
         };
@@ -284,11 +280,7 @@ impl Scenario for StabilityScenario {
             .iter()
             .map(|g| g.comparison.max_pitch_difference_9dof_rel)
             .collect::<Vec<_>>());
-        paradyn_record::rundir::write_atomic(
-            &ctx.path("summary.json"),
-            serde_json::to_string_pretty(&summary).unwrap().as_bytes(),
-        )
-        .map_err(out)?;
+        ctx.write_json("summary.json", &summary)?;
         Ok(summary)
     }
 
