@@ -25,7 +25,9 @@ pub use geometry::{
     LineParams, MassProperties, MeshParams, ParachuteMass, TapeParams,
 };
 pub mod mesh;
-pub use mesh::{circular_membrane, part, rectangle, CanopyMesh, Mesh, MeshSummary, Shape};
+pub use mesh::{
+    circular_membrane, icosphere, part, rectangle, CanopyMesh, Mesh, MeshSummary, Shape,
+};
 pub mod fem;
 pub use fem::{
     Loads, PartMaterial, PartMaterials, SolverParams, State, StepInput, StepReport, Structure,

@@ -8,7 +8,7 @@
 use paradyn_canopy::fem::membrane::{membrane_force, tri_ref, MembraneMat};
 use paradyn_canopy::fem::wrinkling::{relaxed_stress, SLACK, TAUT, WRINKLED};
 use paradyn_canopy::geometry::FabricParams;
-use paradyn_canopy::mesh::{rectangle, Mesh};
+use paradyn_canopy::mesh::{icosphere, rectangle, Mesh};
 use paradyn_canopy::{
     Loads, PartMaterial, PartMaterials, SolverParams, State, StepInput, Structure,
 };
@@ -330,81 +330,6 @@ fn biaxial_compression_is_slack_with_zero_stress_and_energy() {
     let r = relaxed_stress([1e-9, -0.02, 0.0], &mm);
     assert_eq!(r.state, WRINKLED);
     assert!((r.s[0] - f.e1_pa * 1e-9).abs() < 1e-6 * f.e1_pa * 1e-9);
-}
-
-/// An icosphere: the icosahedron subdivided `n` times, projected onto the sphere of radius
-/// `r` (outward normals).
-fn icosphere(r: f64, n: usize) -> Mesh {
-    let g = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut p: Vec<[f64; 3]> = vec![
-        [-1.0, g, 0.0],
-        [1.0, g, 0.0],
-        [-1.0, -g, 0.0],
-        [1.0, -g, 0.0],
-        [0.0, -1.0, g],
-        [0.0, 1.0, g],
-        [0.0, -1.0, -g],
-        [0.0, 1.0, -g],
-        [g, 0.0, -1.0],
-        [g, 0.0, 1.0],
-        [-g, 0.0, -1.0],
-        [-g, 0.0, 1.0],
-    ];
-    let mut t: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..n {
-        let mut mid = std::collections::HashMap::new();
-        let mut next = Vec::new();
-        for tri in &t {
-            let mut m = [0u32; 3];
-            for k in 0..3 {
-                let (a, b) = (tri[k], tri[(k + 1) % 3]);
-                let key = (a.min(b), a.max(b));
-                m[k] = *mid.entry(key).or_insert_with(|| {
-                    let (pa, pb) = (p[a as usize], p[b as usize]);
-                    p.push([
-                        0.5 * (pa[0] + pb[0]),
-                        0.5 * (pa[1] + pb[1]),
-                        0.5 * (pa[2] + pb[2]),
-                    ]);
-                    (p.len() - 1) as u32
-                });
-            }
-            next.push([tri[0], m[0], m[2]]);
-            next.push([tri[1], m[1], m[0]]);
-            next.push([tri[2], m[2], m[1]]);
-            next.push(m);
-        }
-        t = next;
-    }
-    let mut mesh = Mesh::default();
-    for q in &p {
-        let k = r / (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
-        mesh.nodes.push([q[0] * k, q[1] * k, q[2] * k]);
-    }
-    mesh.triangle_part = vec![1; t.len()];
-    mesh.triangles = t;
-    mesh
 }
 
 /// A closed sphere under internal pressure: thin-shell theory gives the equal-biaxial

@@ -22,7 +22,7 @@
 //! let n = st.len();
 //! let mut geom = NodeGeometry::new(n);
 //! let mut pen = Penalty::new(Params::default(), n).unwrap();
-//! let mut loads = Loads { fx: vec![0.0; n], fy: vec![0.0; n], fz: vec![0.0; n], pressure: vec![] };
+//! let mut loads = Loads::sized(n, 0);
 //! let dt = fluid.stable_dt([0.0; 3]);
 //! geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
 //! loads.clear();
@@ -43,13 +43,15 @@
 // `!(x > 0.0)` is deliberate: it is true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod embedded;
 pub mod loads;
 pub mod penalty;
 pub mod porosity;
 
+pub use embedded::{Embedded, EmbeddedReport};
 pub use loads::{coefficients, integrate, integrate_loads, Coefficients, ForceMoment, Reference};
 pub use penalty::{
-    penalty_pressure, CouplingReport, Deposit, NodeGeometry, Params, Penalty, Points, Sides, State,
-    Workspace,
+    penalty_pressure, CouplingReport, Deposit, Method, NodeGeometry, Params, Penalty, Points,
+    Sides, State, Workspace,
 };
 pub use porosity::{ergun_per_thickness, Law, Porosity};

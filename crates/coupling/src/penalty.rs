@@ -122,10 +122,25 @@ pub enum Deposit {
     Trilinear,
 }
 
+/// Which coupling method joins the membrane and the air.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// The paper's penalty coupling at the membrane nodes ([`crate::penalty`]); needs
+    /// several cells across every free edge (docs/fsi.md).
+    #[default]
+    Penalty,
+    /// The sharp interface: the faces the membrane crosses are blocked, each side with its
+    /// own wall flux, porosity as a pressure-jump law per face ([`crate::embedded`]).
+    Embedded,
+}
+
 /// The `[coupling]` section. Each field's default is in its doc.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Params {
+    /// Coupling method, `penalty` or `embedded`. Default `penalty`.
+    pub method: Method,
     /// Penalty scale factor `p_f` in `k = p_f K A^2 / V`. Default 0.1 (the LS-DYNA default
     /// `PFAC`).
     pub penalty_factor: f64,
@@ -146,6 +161,7 @@ pub struct Params {
 impl Default for Params {
     fn default() -> Self {
         Self {
+            method: Method::Penalty,
             penalty_factor: 0.1,
             damping: 0.0,
             sides: Sides::Inner,

@@ -34,12 +34,7 @@ fn disc(n: usize) -> (f64, f64) {
     };
     let mut pen = Penalty::new(params, np).unwrap();
     let mut geom = NodeGeometry::new(np);
-    let mut loads = Loads {
-        fx: vec![0.0; np],
-        fy: vec![0.0; np],
-        fz: vec![0.0; np],
-        pressure: vec![],
-    };
+    let mut loads = Loads::sized(np, 0);
     let mut t = 0.0;
     let (mut pc, mut cd, mut samples) = (0.0, 0.0, 0usize);
     let q = 0.5 * RHO * V * V;

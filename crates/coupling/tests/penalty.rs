@@ -42,12 +42,7 @@ impl Membrane {
             z: s.z.iter().map(|a| a + z0).collect(),
             v: std::array::from_fn(|d| vec![v[d]; m]),
             geom: NodeGeometry::new(m),
-            loads: Loads {
-                fx: vec![0.0; m],
-                fy: vec![0.0; m],
-                fz: vec![0.0; m],
-                pressure: vec![0.0; mesh.triangles.len()],
-            },
+            loads: Loads::sized(m, mesh.triangles.len()),
         };
         me.geom.update(&me.tris, &me.x, &me.y, &me.z);
         me

@@ -63,6 +63,7 @@ use crate::reconstruct::slope_row;
 use crate::rsolvers::{flux_row, Reconstruction};
 use crate::state::{cons_to_prim, Ambient, Diagnostics, Sample, Sources, State};
 use crate::util::Ptr;
+use crate::walls::{Wall, WallFlux, Walls};
 use crate::{IDN, IEN, NVAR};
 use paradyn_core::{InputResult, Vec3};
 use rayon::prelude::*;
@@ -170,6 +171,22 @@ struct Ctx<'a> {
     dt: f64,
     wp: [&'a [f64]; NVAR],
     u: [Ptr; NVAR],
+    /// Embedded walls (padded masks): faces open (1) or blocked (0) per axis, and the slopes
+    /// kept (1) or zeroed (0) beside a wall. `None` without walls.
+    open: Option<[&'a [f64]; 3]>,
+    keep: Option<[&'a [f64]; 3]>,
+}
+
+/// Multiply a row of `n` face fluxes by the open mask (0 at a wall face).
+#[inline(always)]
+fn mask_faces(out: &mut [&mut [f64]; NVAR], mask: &[f64]) {
+    let n = mask.len();
+    for f in out.iter_mut() {
+        let f = &mut f[..n];
+        for i in 0..n {
+            f[i] *= mask[i];
+        }
+    }
 }
 
 /// Runs `$body(args)` in a copy compiled for AVX2+FMA when `$avx2`, else in the baseline copy.
@@ -205,6 +222,8 @@ pub struct Fluid {
     /// same order as [`Fluid::diagnostics`] computes them, so bit-identical); cleared when
     /// the state is handed out mutably.
     diag: Option<Diagnostics>,
+    /// Embedded walls ([`crate::walls`]).
+    walls: Walls,
 }
 
 impl Fluid {
@@ -249,6 +268,7 @@ impl Fluid {
             ambient,
             work,
             diag: None,
+            walls: Walls::default(),
         })
     }
 
@@ -463,6 +483,7 @@ impl Fluid {
         match integ {
             Integrator::MusclHancock => {
                 self.flux_update(dt, w, true);
+                self.apply_walls(dt);
                 self.viscous(dt);
             }
             Integrator::SspRk2 => {
@@ -470,10 +491,12 @@ impl Fluid {
                     self.work.u0[v].copy_from_slice(&self.state.u[v]);
                 }
                 self.flux_update(dt, w, false);
+                self.apply_walls(dt);
                 self.viscous(dt);
                 self.final_pass(dt, false, true, false);
                 self.prim_and_ghosts(w);
                 self.flux_update(dt, w, false);
+                self.apply_walls(dt);
                 self.viscous(dt);
                 self.final_pass(dt, false, true, false);
                 let (u, u0) = (&mut self.state.u, &self.work.u0);
@@ -518,6 +541,15 @@ impl Fluid {
     fn ctx(&mut self, w: [f64; 3], dt: f64) -> Ctx<'_> {
         let u = std::array::from_fn(|v| Ptr::new(&mut self.state.u[v]));
         let wp: [&[f64]; NVAR] = std::array::from_fn(|v| &self.work.w[v][..]);
+        let walls = &self.walls;
+        let (open, keep) = if walls.active() {
+            (
+                Some(std::array::from_fn(|d| &walls.open[d][..])),
+                Some(std::array::from_fn(|d| &walls.keep[d][..])),
+            )
+        } else {
+            (None, None)
+        };
         Ctx {
             grid: &self.grid,
             gamma: self.params.gamma,
@@ -528,6 +560,8 @@ impl Fluid {
             dt,
             wp,
             u,
+            open,
+            keep,
         }
     }
 
@@ -573,6 +607,32 @@ impl Fluid {
             });
         }
         self.work.chunks = chunks;
+    }
+
+    /// The walls' one-sided fluxes (after the kernel, which left their faces closed).
+    fn apply_walls(&mut self, dt: f64) {
+        if self.walls.active() {
+            let gamma = self.params.gamma;
+            self.walls
+                .apply(&self.grid, gamma, dt, &self.work.w, &mut self.state.u);
+        }
+    }
+
+    /// Replace the embedded walls (see [`crate::walls`]); an empty slice removes them. Walls
+    /// whose two cells are not both interior are dropped; their count is returned. Does not
+    /// allocate after the first call once the wall count has been reached.
+    pub fn set_walls(&mut self, walls: &[Wall]) -> usize {
+        self.walls.set(&self.grid, walls)
+    }
+
+    /// The walls set by [`Fluid::set_walls`] (valid ones, in order).
+    pub fn walls(&self) -> &[Wall] {
+        &self.walls.list
+    }
+
+    /// What each wall did in the last step (same order as [`Fluid::walls`]).
+    pub fn wall_fluxes(&self) -> &[WallFlux] {
+        &self.walls.out
     }
 
     fn viscous(&mut self, dt: f64) {
@@ -835,6 +895,17 @@ fn predict_slab(ctx: &Ctx<'_>, g: [f64; 3], hancock: bool, buf: &mut SlabBuf, k:
         slopes_into(ctx.lim, ctx.wp, b, 1, n, sx, o);
         slopes_into(ctx.lim, ctx.wp, b, px, n, sy, o);
         slopes_into(ctx.lim, ctx.wp, b, px * py, n, sz, o);
+        if let Some(keep) = ctx.keep {
+            for (d, s) in [&mut *sx, &mut *sy, &mut *sz].into_iter().enumerate() {
+                let m = &keep[d][b..b + n];
+                for a in s.iter_mut() {
+                    let a = &mut a[o..o + n];
+                    for i in 0..n {
+                        a[i] *= m[i];
+                    }
+                }
+            }
+        }
         let c = rows_at(ctx.wp, b);
         let out: [&mut [f64]; NVAR] = wh.each_mut().map(|a| &mut a[o..o + n]);
         if hancock {
@@ -996,11 +1067,12 @@ fn rows_mut(a: &mut [Vec<f64>; NVAR], off: usize, n: usize) -> [&mut [f64]; NVAR
 /// The plane of z faces between the slabs `k - 1` (`a`) and `k` (`b`), into `fz` (row `j`
 /// at `j nx`).
 #[inline(always)]
-fn z_plane(ctx: &Ctx<'_>, a: &SlabBuf, b: &SlabBuf, fz: &mut [Vec<f64>; NVAR]) {
+fn z_plane(ctx: &Ctx<'_>, a: &SlabBuf, b: &SlabBuf, k: isize, fz: &mut [Vec<f64>; NVAR]) {
     let [nx, ny, _] = ctx.grid.dims();
     let sn = nx + 2;
     for j in 0..ny {
         let o = (j + 1) * sn + 1;
+        let mut out = rows_mut(fz, j * nx, nx);
         face_fluxes(
             ctx,
             2,
@@ -1008,8 +1080,12 @@ fn z_plane(ctx: &Ctx<'_>, a: &SlabBuf, b: &SlabBuf, fz: &mut [Vec<f64>; NVAR]) {
             rows_of(&a.sz, o),
             rows_of(&b.wh, o),
             rows_of(&b.sz, o),
-            rows_mut(fz, j * nx, nx),
+            out.each_mut().map(|r| &mut **r),
         );
+        if let Some(open) = ctx.open {
+            let p = ctx.grid.pidx(0, j as isize, k - 1);
+            mask_faces(&mut out, &open[2][p..p + nx]);
+        }
     }
 }
 
@@ -1039,18 +1115,26 @@ fn update_slab(
     let (mut fp, mut fc) = (&mut f0[0], &mut f1[0]);
     for j in 0..=ny {
         let (oj, ojm) = ((j + 1) * sn + 1, j * sn + 1);
-        face_fluxes(
-            ctx,
-            1,
-            rows_of(&s.wh, ojm),
-            rows_of(&s.sy, ojm),
-            rows_of(&s.wh, oj),
-            rows_of(&s.sy, oj),
-            rows_mut(fc, 0, nx),
-        );
+        {
+            let mut out = rows_mut(fc, 0, nx);
+            face_fluxes(
+                ctx,
+                1,
+                rows_of(&s.wh, ojm),
+                rows_of(&s.sy, ojm),
+                rows_of(&s.wh, oj),
+                rows_of(&s.sy, oj),
+                out.each_mut().map(|r| &mut **r),
+            );
+            if let Some(open) = ctx.open {
+                let p = grid.pidx(0, j as isize - 1, m as isize);
+                mask_faces(&mut out, &open[1][p..p + nx]);
+            }
+        }
         if j >= 1 {
             let r = j - 1;
             let or = (r + 1) * sn;
+            let mut out = rows_mut(fx, 0, nx + 1);
             face_fluxes(
                 ctx,
                 0,
@@ -1058,8 +1142,12 @@ fn update_slab(
                 rows_of(&s.sx, or),
                 rows_of(&s.wh, or + 1),
                 rows_of(&s.sx, or + 1),
-                rows_mut(fx, 0, nx + 1),
+                out.each_mut().map(|r| &mut **r),
             );
+            if let Some(open) = ctx.open {
+                let p = grid.pidx(-1, r as isize, m as isize);
+                mask_faces(&mut out, &open[0][p..p + nx + 1]);
+            }
             let idy = grid.axes[1].inv_dx_padded[r + NGHOST];
             let c0 = grid.idx(0, r, m);
             for gv in 0..NVAR {
@@ -1102,7 +1190,7 @@ fn chunk_kernel(
         let cur = kk.rem_euclid(2) as usize;
         predict_slab(ctx, g, hancock, &mut slab[cur], kk);
         if kk >= k0 {
-            z_plane(ctx, &slab[1 - cur], &slab[cur], &mut fz[cur]);
+            z_plane(ctx, &slab[1 - cur], &slab[cur], kk, &mut fz[cur]);
         }
         if kk > k0 {
             let (lo, hi) = if cur == 0 {

@@ -42,6 +42,7 @@ pub mod reconstruct;
 pub mod rsolvers;
 pub mod state;
 mod util;
+pub mod walls;
 
 /// Number of conserved (and primitive) variables.
 pub const NVAR: usize = 5;
@@ -76,3 +77,4 @@ pub use problems::{
     RunReport, Setup,
 };
 pub use state::{cons_to_prim, prim_to_cons, Ambient, Diagnostics, Sample, Sources, State};
+pub use walls::{piston_pressure, Wall, WallFlux};

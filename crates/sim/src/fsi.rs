@@ -36,7 +36,7 @@
 use paradyn_canopy::{CanopyMesh, Loads, Shape, State, StepInput, Structure, Workspace};
 use paradyn_core::error::check;
 use paradyn_core::{InputError, Vec3};
-use paradyn_coupling::{CouplingReport, NodeGeometry, Penalty, Points};
+use paradyn_coupling::{CouplingReport, Embedded, Method, NodeGeometry, Penalty, Points};
 use paradyn_fluid::{Ambient, Cells, Fluid};
 use serde::{Deserialize, Serialize};
 
@@ -192,8 +192,10 @@ pub struct FsiSystem {
     pub state: State,
     /// The fluid.
     pub fluid: Fluid,
-    /// The coupling.
+    /// The coupling (penalty method; holds the coupling params for both methods).
     pub penalty: Penalty,
+    /// The embedded coupling (used with `coupling.method = "embedded"`).
+    pub embedded: Embedded,
     /// Position of O, m (world).
     pub o_m: [f64; 3],
     /// Velocity of O, m/s (world).
@@ -281,6 +283,8 @@ impl FsiSystem {
         let fluid = Fluid::new(&fp, ambient, o_m).map_err(|e| e.within("fluid").within("fsi"))?;
         let n = structure.nodes();
         let penalty = Penalty::new(fsi.coupling, n)?;
+        let cp = fsi.coupling;
+        let embedded = Embedded::new(cp.porosity.law(cp.air_viscosity_pa_s, ambient.rho));
         let loads = Loads::zeros(&structure);
         let ws = structure.workspace();
         let pt = &inputs.payload_table;
@@ -292,6 +296,7 @@ impl FsiSystem {
             state,
             fluid,
             penalty,
+            embedded,
             o_m,
             v_o_mps,
             mode,
@@ -336,6 +341,15 @@ impl FsiSystem {
     /// Advance one coupled step of at most `dt_max` (s). Never fails; faults are reported.
     pub fn step(&mut self, dt_max: f64) -> FsiStep {
         let w = self.v_o_mps;
+        let embedded = self.penalty.params().method == Method::Embedded;
+        let tris = &self.mesh.mesh.triangles;
+        if embedded {
+            // 1'. The embedded walls from the current shape, for this fluid step.
+            let st = &self.state;
+            self.geom.update(tris, &st.x, &st.y, &st.z);
+            self.embedded
+                .block(&mut self.fluid, tris, &Points::from_state(st, &self.geom));
+        }
         let fr = self.fluid.step_stable(w, dt_max);
         let dt = fr.dt_s;
         let mut out = FsiStep {
@@ -350,22 +364,43 @@ impl FsiSystem {
             });
             out.fluid_problem = fr.problem;
         }
-        // 2. Coupling against the new fluid state.
-        let st = &self.state;
-        self.geom
-            .update(&self.mesh.mesh.triangles, &st.x, &st.y, &st.z);
         self.loads.clear();
         self.fluid.sources_mut().clear();
-        let rep = self.penalty.couple(
-            &mut self.fluid,
-            &Points::from_state(&self.state, &self.geom),
-            dt,
-            &mut self.loads,
-        );
-        if !rep.ok() && out.fault.is_none() {
-            out.fault = Some("coupling: non-finite point");
+        if embedded {
+            // 2'. The walls' loads on the structure (the fluid has taken their reaction).
+            let er = self.embedded.loads(
+                &self.fluid,
+                tris,
+                &Points::from_state(&self.state, &self.geom),
+                &mut self.loads,
+            );
+            if er.non_finite > 0 && out.fault.is_none() {
+                out.fault = Some("coupling: non-finite triangle");
+            }
+            let f = er.force_on_structure_n;
+            out.coupling = CouplingReport {
+                active: er.walls,
+                non_finite: er.non_finite,
+                max_pressure_pa: er.max_pressure_jump_pa,
+                force_on_structure_n: f,
+                force_on_fluid_n: [-f[0], -f[1], -f[2]],
+                ..CouplingReport::default()
+            };
+        } else {
+            // 2. Coupling against the new fluid state.
+            let st = &self.state;
+            self.geom.update(tris, &st.x, &st.y, &st.z);
+            let rep = self.penalty.couple(
+                &mut self.fluid,
+                &Points::from_state(&self.state, &self.geom),
+                dt,
+                &mut self.loads,
+            );
+            if !rep.ok() && out.fault.is_none() {
+                out.fault = Some("coupling: non-finite point");
+            }
+            out.coupling = rep;
         }
-        out.coupling = rep;
         let fm = paradyn_coupling::loads::integrate_loads(&self.state, &self.loads, self.o_m);
         out.aero_force_n = fm.force_n;
         out.aero_moment_o_nm = fm.moment_nm;

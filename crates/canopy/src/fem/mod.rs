@@ -235,23 +235,54 @@ pub struct Loads {
     pub fz: Vec<f64>,
     /// Pressure per triangle, Pa (positive along the outward normal).
     pub pressure: Vec<f64>,
+    /// Implicit normal damping per node, N s/m (empty, or one per node): the load on node
+    /// `i` is `f_i + c_i n_i (v_ref,i - n_i . v_i)` with `v_i` the node's new velocity,
+    /// solved implicitly in each step (the air's acoustic stiffness on the membrane, which
+    /// an explicit treatment makes unstable for light fabric; see paradyn-coupling's
+    /// embedded method). Zero or empty: none.
+    pub damping: Vec<f64>,
+    /// The unit direction `n_i` of each node's damping.
+    pub damping_normal: Vec<[f64; 3]>,
+    /// The reference normal velocity `v_ref,i` at which `f_i` was evaluated, m/s.
+    pub damping_velocity: Vec<f64>,
 }
 
 impl Loads {
     /// Zero loads sized for `s`.
     pub fn zeros(s: &Structure) -> Self {
-        let n = s.nodes();
+        Self::sized(s.nodes(), s.triangles())
+    }
+
+    /// Zero loads for `nodes` nodes and `triangles` triangles (no damping).
+    pub fn sized(nodes: usize, triangles: usize) -> Self {
         Self {
-            fx: vec![0.0; n],
-            fy: vec![0.0; n],
-            fz: vec![0.0; n],
-            pressure: vec![0.0; s.triangles()],
+            fx: vec![0.0; nodes],
+            fy: vec![0.0; nodes],
+            fz: vec![0.0; nodes],
+            pressure: vec![0.0; triangles],
+            damping: Vec::new(),
+            damping_normal: Vec::new(),
+            damping_velocity: Vec::new(),
         }
+    }
+
+    /// Size the implicit damping arrays (zero) for `n` nodes.
+    pub fn enable_damping(&mut self, n: usize) {
+        self.damping.resize(n, 0.0);
+        self.damping_normal.resize(n, [0.0; 3]);
+        self.damping_velocity.resize(n, 0.0);
     }
 
     /// Set every load to zero.
     pub fn clear(&mut self) {
-        for a in [&mut self.fx, &mut self.fy, &mut self.fz, &mut self.pressure] {
+        for a in [
+            &mut self.fx,
+            &mut self.fy,
+            &mut self.fz,
+            &mut self.pressure,
+            &mut self.damping,
+            &mut self.damping_velocity,
+        ] {
             a.iter_mut().for_each(|v| *v = 0.0);
         }
     }
@@ -858,6 +889,15 @@ impl Structure {
                     vx[k] = (c1 * v_old[0] + dt * f[0] * im) * c2;
                     vy[k] = (c1 * v_old[1] + dt * f[1] * im) * c2;
                     vz[k] = (c1 * v_old[2] + dt * f[2] * im) * c2;
+                    if let Some(&c) = loads.damping.get(i).filter(|&&c| c > 0.0) {
+                        let nn = loads.damping_normal[i];
+                        let beta = dt * im * c;
+                        let vn = nn[0] * vx[k] + nn[1] * vy[k] + nn[2] * vz[k];
+                        let dv = (vn + beta * loads.damping_velocity[i]) / (1.0 + beta) - vn;
+                        vx[k] += dv * nn[0];
+                        vy[k] += dv * nn[1];
+                        vz[k] += dv * nn[2];
+                    }
                     ke += 0.125
                         * m
                         * ((v_old[0] + vx[k]).powi(2)

@@ -1,0 +1,417 @@
+//! Embedded (sharp-interface) coupling: the membrane blocks the fluid faces it crosses.
+//!
+//! # Why
+//! The penalty coupling ([`crate::penalty`]) acts on whole cells: every cell a membrane node
+//! touches is driven to the seepage velocity, so a flat disc behaves as if it were about 1.7
+//! cells wider in radius (docs/fsi.md) and the DGB's gap and vent, one or two cells wide,
+//! are mostly closed. Here the membrane is a sharp interface between the cells on its two
+//! sides, as in the FIVER family of embedded-boundary methods (Farhat, Wang, Huang, Avery;
+//! used for the MSL disk-gap-band): only the faces whose dual edge it crosses are blocked.
+//!
+//! # Which faces
+//! For each axis `d`, the dual edges are the segments between neighbouring cell centres along
+//! `d`. A triangle crosses one when the edge's line (fixed transverse centre coordinates)
+//! passes through the triangle's projection on the transverse plane and the crossing point
+//! lies between the two centres (half-open: `c_i <= s < c_{i+1}`). The point-in-triangle test
+//! uses edge functions evaluated on each mesh edge in a canonical vertex order (lower node
+//! index first), so the two triangles sharing an edge compute bit-identical values of
+//! opposite sense, and a point exactly on the edge goes to exactly one of them (the one on
+//! the positive side): a closed surface is crossed exactly once per passage and does not
+//! leak. Several crossings of one dual edge (folds, two layers within a cell) block the face
+//! once, with the layers' pressure-jump laws in series.
+//!
+//! # The fabric's porosity
+//! The fabric's law `dp = a v_n + b v_n |v_n|` ([`crate::porosity`]) is per area of fabric
+//! with `v_n` the normal seepage velocity. A membrane of normal `n` crosses faces of every
+//! axis, `|n_d|` of its area per area of `d`-faces. Giving every crossed face the velocity
+//! `u = v_n / L1`, `L1 = |n_x| + |n_y| + |n_z|`, makes the volume flux through the blocked faces
+//! equal to `v_n` times the fabric's area for a plane membrane of any orientation, so the face
+//! law is `dp = a L1 u + b L1^2 u |u|`: independent of the cell size and exact for a membrane
+//! normal to an axis.
+//!
+//! # Loads
+//! Each blocked face gives the structure `A (p_L* - p_R*) e_d` (the two sides' wall
+//! pressures, [`paradyn_fluid::walls`]); the fluid loses exactly that momentum. The force
+//! goes to the crossing triangles (shared equally between layers) and to their nodes with the
+//! crossing's barycentric weights, so the power on the structure is the power the fluid
+//! gives. The acoustic stiffness of the air, `-d dp/du_w` per face, goes to the nodes as an
+//! implicit normal damping ([`paradyn_canopy::Loads::damping`]) about the velocity the face
+//! saw: the loads are lagged by one fluid step and an explicit `Z A` on a fabric node of
+//! areal mass `m / A` is unstable once `2 Z dt > m / A` (about 0.05 kg/m^2 against
+//! `rho c = 420` kg/m^2 s: any fluid step above 0.1 ms).
+//!
+//! # Cells swept by the membrane
+//! When the membrane moves across a cell centre, the faces blocked change and that cell
+//! changes side with the state it had. It is not refilled from its new neighbours (the
+//! issue's design): with the grid following the system the canopy moves little relative to
+//! the grid in steady coefficients, and the swept cells' error is first order and
+//! conservative. Listed in docs/fsi.md as a limitation.
+//!
+//! # Determinism
+//! Triangles are rasterised in parallel, each into its own list; the lists are concatenated
+//! in triangle order and the crossings sorted by (face, triangle), unique keys: the walls
+//! and loads do not depend on the thread count.
+
+use paradyn_canopy::Loads;
+use paradyn_fluid::{Fluid, Grid, Wall};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::porosity::Law;
+use crate::Points;
+
+/// One triangle crossing one dual edge.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Crossing {
+    /// Sort key: axis, then the left cell's flat index.
+    key: (u8, u64),
+    axis: u8,
+    left: [u32; 3],
+    tri: u32,
+    lam: [f64; 3],
+    /// `|n_x| + |n_y| + |n_z|` of the triangle.
+    l1: f64,
+}
+
+/// What one embedded coupling call did.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct EmbeddedReport {
+    /// Blocked faces.
+    pub walls: usize,
+    /// Triangle crossings (a face crossed by two layers counts two).
+    pub crossings: usize,
+    /// Crossings outside the interior faces (near the box faces): not blocked.
+    pub dropped: usize,
+    /// Triangles with a non-finite node (skipped).
+    pub non_finite: usize,
+    /// Total force on the structure, N.
+    pub force_on_structure_n: [f64; 3],
+    /// Largest pressure jump across a wall face, Pa.
+    pub max_pressure_jump_pa: f64,
+    /// Largest seepage speed through a wall face, m/s.
+    pub max_seepage_mps: f64,
+}
+
+/// The embedded coupling: the crossings of the last [`Embedded::block`] and workspace.
+#[derive(Debug, Clone, Default)]
+pub struct Embedded {
+    law: Option<Law>,
+    crossings: Vec<Crossing>,
+    /// Per wall: range into `crossings`.
+    groups: Vec<(u32, u32)>,
+    walls: Vec<Wall>,
+    per_tri: Vec<Vec<Crossing>>,
+    report: EmbeddedReport,
+}
+
+/// Canonical edge function of the edge `(p, q)` (`p` the lower node index) at `c`, in the
+/// transverse coordinates.
+#[inline]
+fn edge_fn(p: [f64; 2], q: [f64; 2], c: [f64; 2]) -> f64 {
+    (q[0] - p[0]) * (c[1] - p[1]) - (q[1] - p[1]) * (c[0] - p[0])
+}
+
+/// Indices `i` with `lo <= centres[i] <= hi`.
+fn centre_range(centres: &[f64], lo: f64, hi: f64) -> std::ops::Range<usize> {
+    let a = centres.partition_point(|&c| c < lo);
+    let b = centres.partition_point(|&c| c <= hi);
+    a..b.max(a)
+}
+
+/// Every crossing of triangle `t` (nodes `ids`, local positions `x`) with the dual edges.
+fn rasterise(grid: &Grid, t: u32, ids: [u32; 3], x: [[f64; 3]; 3], out: &mut Vec<Crossing>) {
+    out.clear();
+    let e1v = [x[1][0] - x[0][0], x[1][1] - x[0][1], x[1][2] - x[0][2]];
+    let e2v = [x[2][0] - x[0][0], x[2][1] - x[0][1], x[2][2] - x[0][2]];
+    let cr = [
+        e1v[1] * e2v[2] - e1v[2] * e2v[1],
+        e1v[2] * e2v[0] - e1v[0] * e2v[2],
+        e1v[0] * e2v[1] - e1v[1] * e2v[0],
+    ];
+    let len = (cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]).sqrt();
+    if !(len > 0.0) {
+        return;
+    }
+    let l1 = (cr[0].abs() + cr[1].abs() + cr[2].abs()) / len;
+    let dims = grid.dims();
+    for d in 0..3 {
+        let (a1, a2) = ((d + 1) % 3, (d + 2) % 3);
+        let pr = x.map(|p| [p[a1], p[a2]]);
+        // Edges opposite each vertex, canonical order.
+        let mut ef = [([0.0; 2], [0.0; 2], 0.0f64); 3];
+        let mut degenerate = false;
+        for v in 0..3 {
+            let (i, j) = ((v + 1) % 3, (v + 2) % 3);
+            let (p, q) = if ids[i] < ids[j] {
+                (pr[i], pr[j])
+            } else {
+                (pr[j], pr[i])
+            };
+            let ev = edge_fn(p, q, pr[v]);
+            if ev == 0.0 || !ev.is_finite() {
+                degenerate = true;
+            }
+            ef[v] = (p, q, ev);
+        }
+        if degenerate {
+            continue;
+        }
+        let (lo1, hi1) = (
+            pr.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min),
+            pr.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max),
+        );
+        let (lo2, hi2) = (
+            pr.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min),
+            pr.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max),
+        );
+        let c1 = &grid.axes[a1].centres;
+        let c2 = &grid.axes[a2].centres;
+        let cd = &grid.axes[d].centres;
+        for j in centre_range(c1, lo1, hi1) {
+            for k in centre_range(c2, lo2, hi2) {
+                let c = [c1[j], c2[k]];
+                let mut lam = [0.0; 3];
+                let mut inside = true;
+                for v in 0..3 {
+                    let (p, q, ev) = ef[v];
+                    let e = edge_fn(p, q, c);
+                    let ok = if e == 0.0 {
+                        ev > 0.0
+                    } else {
+                        (e > 0.0) == (ev > 0.0)
+                    };
+                    if !ok {
+                        inside = false;
+                        break;
+                    }
+                    lam[v] = e / ev;
+                }
+                if !inside {
+                    continue;
+                }
+                let sum = lam[0] + lam[1] + lam[2];
+                let lam = lam.map(|l| l / sum);
+                let s = lam[0] * x[0][d] + lam[1] * x[1][d] + lam[2] * x[2][d];
+                // Dual edge between centres i and i + 1 with c_i <= s < c_{i+1}.
+                let ip = cd.partition_point(|&c| c <= s);
+                if ip == 0 || ip >= dims[d] {
+                    continue;
+                }
+                let i = ip - 1;
+                let mut left = [0u32; 3];
+                left[d] = i as u32;
+                left[a1] = j as u32;
+                left[a2] = k as u32;
+                let flat = left[0] as u64
+                    + dims[0] as u64 * (left[1] as u64 + dims[1] as u64 * left[2] as u64);
+                out.push(Crossing {
+                    key: (d as u8, flat),
+                    axis: d as u8,
+                    left,
+                    tri: t,
+                    lam,
+                    l1,
+                });
+            }
+        }
+    }
+}
+
+impl Embedded {
+    /// An embedded coupling for a fabric of law `law` (`None`: impermeable).
+    pub fn new(law: Option<Law>) -> Self {
+        Self {
+            law,
+            ..Self::default()
+        }
+    }
+
+    /// The fabric law.
+    pub fn law(&self) -> Option<Law> {
+        self.law
+    }
+
+    /// The report of the last calls.
+    pub fn report(&self) -> EmbeddedReport {
+        self.report
+    }
+
+    /// Find the faces the membrane `triangles` of `pts` (world positions and velocities)
+    /// crosses and block them in `fluid` for its next step(s).
+    pub fn block(&mut self, fluid: &mut Fluid, triangles: &[[u32; 3]], pts: &Points<'_>) {
+        let grid = fluid.grid();
+        let o = fluid.state().origin_m;
+        if self.per_tri.len() != triangles.len() {
+            self.per_tri = vec![Vec::new(); triangles.len()];
+        }
+        let nf: usize = self
+            .per_tri
+            .par_iter_mut()
+            .enumerate()
+            .map(|(t, out)| {
+                let ids = triangles[t];
+                let x = ids.map(|i| {
+                    let i = i as usize;
+                    [pts.x[i] - o[0], pts.y[i] - o[1], pts.z[i] - o[2]]
+                });
+                if !x.iter().flatten().all(|v| v.is_finite()) {
+                    out.clear();
+                    return 1;
+                }
+                rasterise(grid, t as u32, ids, x, out);
+                0
+            })
+            .sum();
+        self.crossings.clear();
+        for l in &self.per_tri {
+            self.crossings.extend_from_slice(l);
+        }
+        self.crossings.sort_unstable_by_key(|c| (c.key, c.tri));
+        self.groups.clear();
+        self.walls.clear();
+        let mut s = 0;
+        while s < self.crossings.len() {
+            let mut e = s + 1;
+            while e < self.crossings.len() && self.crossings[e].key == self.crossings[s].key {
+                e += 1;
+            }
+            let c0 = self.crossings[s];
+            let d = c0.axis as usize;
+            let (mut a, mut b, mut vel) = (0.0, 0.0, 0.0);
+            for c in &self.crossings[s..e] {
+                let ids = triangles[c.tri as usize];
+                let v: f64 = (0..3)
+                    .map(|m| {
+                        let i = ids[m] as usize;
+                        c.lam[m] * [pts.vx[i], pts.vy[i], pts.vz[i]][d]
+                    })
+                    .sum();
+                vel += v;
+                if let Some(l) = self.law {
+                    a += l.a * c.l1;
+                    b += l.b * c.l1 * c.l1;
+                }
+            }
+            let k = (e - s) as f64;
+            let a = if self.law.is_some() { a } else { f64::INFINITY };
+            self.walls.push(Wall {
+                axis: c0.axis,
+                left: c0.left,
+                velocity: vel / k,
+                a,
+                b,
+            });
+            self.groups.push((s as u32, e as u32));
+            s = e;
+        }
+        let dropped = fluid.set_walls(&self.walls);
+        self.report = EmbeddedReport {
+            walls: self.walls.len() - dropped,
+            crossings: self.crossings.len(),
+            dropped,
+            non_finite: nf,
+            ..EmbeddedReport::default()
+        };
+    }
+
+    /// After the fluid step: **add** the walls' forces to `loads.fx/fy/fz` and their
+    /// acoustic stiffness to `loads.damping` (sized here) along the node normals of `pts`,
+    /// about each node's current normal velocity. Returns the report.
+    pub fn loads(
+        &mut self,
+        fluid: &Fluid,
+        triangles: &[[u32; 3]],
+        pts: &Points<'_>,
+        loads: &mut Loads,
+    ) -> EmbeddedReport {
+        let n = pts.len();
+        loads.enable_damping(n);
+        let walls = fluid.walls();
+        let fluxes = fluid.wall_fluxes();
+        let mut rep = self.report;
+        rep.force_on_structure_n = [0.0; 3];
+        // Walls dropped by the fluid are not in its list: match by (axis, left).
+        let mut wi = 0;
+        for (g, w) in self.groups.iter().zip(&self.walls) {
+            if wi >= walls.len() || walls[wi].axis != w.axis || walls[wi].left != w.left {
+                continue;
+            }
+            let f = fluxes[wi];
+            wi += 1;
+            let d = w.axis as usize;
+            let dp = f.p_left - f.p_right;
+            rep.max_pressure_jump_pa = rep.max_pressure_jump_pa.max(dp.abs());
+            rep.max_seepage_mps = rep.max_seepage_mps.max(f.seepage.abs());
+            let (s, e) = (g.0 as usize, g.1 as usize);
+            let share = 1.0 / (e - s) as f64;
+            let force = f.area * dp * share;
+            let damp = f.area * f.impedance * share;
+            rep.force_on_structure_n[d] += f.area * dp;
+            for c in &self.crossings[s..e] {
+                let ids = triangles[c.tri as usize];
+                for m in 0..3 {
+                    let i = ids[m] as usize;
+                    let fm = c.lam[m] * force;
+                    match d {
+                        0 => loads.fx[i] += fm,
+                        1 => loads.fy[i] += fm,
+                        _ => loads.fz[i] += fm,
+                    }
+                    let nn = pts.normals[i];
+                    loads.damping[i] += c.lam[m] * damp * nn[d] * nn[d];
+                }
+            }
+        }
+        for i in 0..n {
+            let nn = pts.normals[i];
+            loads.damping_normal[i] = nn;
+            loads.damping_velocity[i] = nn[0] * pts.vx[i] + nn[1] * pts.vy[i] + nn[2] * pts.vz[i];
+        }
+        self.report = rep;
+        rep
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use paradyn_fluid::{Cells, Params};
+
+    fn grid(n: usize) -> Grid {
+        let p = Params {
+            cells: Cells::Each([n, n, n]),
+            length_m: Some([1.0; 3]),
+            lower_m: Some([-0.5; 3]),
+            ..Params::default()
+        };
+        Grid::new(&p).unwrap()
+    }
+
+    /// Two triangles of a square sharing a diagonal that passes exactly through cell
+    /// centres: every dual edge under the square is crossed exactly once.
+    #[test]
+    fn shared_edges_are_crossed_once() {
+        let g = grid(8);
+        // Square z = 0.01 covering x, y in [-0.5, 0.5], diagonal through centres (x = y).
+        let p = [
+            [-0.5, -0.5, 0.01],
+            [0.5, -0.5, 0.01],
+            [0.5, 0.5, 0.01],
+            [-0.5, 0.5, 0.01],
+        ];
+        let tris = [[0u32, 1, 2], [0u32, 2, 3]];
+        let mut all = Vec::new();
+        let mut out = Vec::new();
+        for (t, ids) in tris.iter().enumerate() {
+            rasterise(&g, t as u32, *ids, ids.map(|i| p[i as usize]), &mut out);
+            all.extend_from_slice(&out);
+        }
+        let z: Vec<_> = all.iter().filter(|c| c.axis == 2).collect();
+        assert_eq!(z.len(), 64, "each of the 8 x 8 z dual edges once");
+        let mut keys: Vec<_> = z.iter().map(|c| c.key).collect();
+        keys.sort();
+        keys.dedup();
+        assert_eq!(keys.len(), 64);
+        assert!(z.iter().all(|c| c.left[2] == 3));
+    }
+}

@@ -1,0 +1,445 @@
+//! The embedded (sharp-interface) coupling against physics: the flat disc's drag, the
+//! porous membrane's pressure jump against the Ergun law, a closed sphere that holds its air,
+//! and momentum conservation between the air and the membrane.
+
+#![allow(clippy::needless_range_loop)]
+
+use paradyn_canopy::{circular_membrane, icosphere, rectangle, Loads, State};
+use paradyn_coupling::{Embedded, Law, NodeGeometry, Params, Penalty, Points, Porosity};
+use paradyn_fluid::{Ambient, Boundaries, Boundary, Cells, Fluid, Stretch};
+
+const RHO: f64 = 1.2;
+
+/// A rigid disc of radius `r` moving face-on at `v` (along -z) through still air, the grid
+/// moving with it; `cells` across the disc's diameter in the uniform core, the box `lateral`
+/// diameters wide (stretched outside the core), `up`/`down` diameters before/behind. Returns
+/// the mean `C_D` over the last quarter of `t_end`.
+pub fn disc_cd(cells: usize, lateral: f64, up: f64, down: f64, t_end: f64) -> f64 {
+    let r = 1.0;
+    let v = -30.0;
+    let d = 2.0 * r;
+    let h = d / cells as f64;
+    let mesh = circular_membrane(r, cells.max(8), 1);
+    let mut st = State::at_rest(&mesh.nodes);
+    // Disc at z = 0 offset by a quarter cell from the centres.
+    st.z.iter_mut().for_each(|z| *z = 0.25 * h);
+    st.vz.iter_mut().for_each(|x| *x = v);
+    let np = st.len();
+    // Uniform core 1.5 D across and from 0.5 D before to 1 D behind; stretched outside.
+    let core_xy = ((1.5 * d) / h).round() as usize;
+    let core_z = ((1.5 * d) / h).round() as usize;
+    let ratio = 1.12f64;
+    let grow = |len: f64| -> usize {
+        // cells of the geometric series from h reaching `len`.
+        let mut s = 0.0;
+        let mut n = 0;
+        let mut w = h;
+        while s < len {
+            w *= ratio;
+            s += w;
+            n += 1;
+        }
+        n
+    };
+    let side = grow(0.5 * (lateral * d - core_xy as f64 * h));
+    let below = grow(up * d - 0.5 * d);
+    let above = grow(down * d - 1.0 * d);
+    let nxy = core_xy + 2 * side;
+    let nz = core_z + below + above;
+    let series = |m: usize| -> f64 { (1..=m).map(|k| ratio.powi(k as i32)).sum::<f64>() * h };
+    let lo = [
+        -0.75 * d - series(side),
+        -0.75 * d - series(side),
+        -0.5 * d - series(below),
+    ];
+    let len = [
+        core_xy as f64 * h + 2.0 * series(side),
+        core_xy as f64 * h + 2.0 * series(side),
+        core_z as f64 * h + series(below) + series(above),
+    ];
+    let fp = paradyn_fluid::Params {
+        cells: Cells::Each([nxy, nxy, nz]),
+        length_m: Some(len),
+        lower_m: Some(lo),
+        stretch: Some(Stretch {
+            ratio,
+            uniform_cells: [core_xy, core_xy, core_z],
+            cells_below: Some([side, side, below]),
+        }),
+        boundaries: Some(Boundaries::all(Boundary::FarField)),
+        ..paradyn_fluid::Params::default()
+    };
+    let mut fl = Fluid::new(&fp, Ambient::still(RHO, 1e5), [0.0; 3]).unwrap();
+    let mut emb = Embedded::new(None);
+    let mut geom = NodeGeometry::new(np);
+    let mut loads = Loads::sized(np, 0);
+    let mut t = 0.0;
+    let (mut cd, mut samples) = (0.0, 0usize);
+    let q = 0.5 * RHO * v * v;
+    while t < t_end {
+        geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
+        emb.block(&mut fl, &mesh.triangles, &Points::from_state(&st, &geom));
+        let rep = fl.step_stable([0.0, 0.0, v], 1e-3);
+        assert!(rep.ok(), "{rep:?}");
+        let dt = rep.dt_s;
+        t += dt;
+        loads.clear();
+        let er = emb.loads(
+            &fl,
+            &mesh.triangles,
+            &Points::from_state(&st, &geom),
+            &mut loads,
+        );
+        st.z.iter_mut().for_each(|z| *z += v * dt);
+        if std::env::var_os("DISC_TRACE").is_some()
+            && (t / 0.02).floor() != ((t - dt) / 0.02).floor()
+        {
+            eprintln!(
+                "t {t:.3} cd {:.4} walls {} cross {}",
+                er.force_on_structure_n[2] / (q * std::f64::consts::PI * r * r),
+                er.walls,
+                er.crossings
+            );
+        }
+        if t > 0.75 * t_end {
+            cd += er.force_on_structure_n[2] / (q * std::f64::consts::PI * r * r);
+            samples += 1;
+        }
+    }
+    cd / samples as f64
+}
+
+#[test]
+#[ignore]
+fn disc_study() {
+    let n: usize = std::env::var("DISC_N")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(16);
+    let t: f64 = std::env::var("DISC_T")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.6);
+    let lat: f64 = std::env::var("DISC_LAT")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(4.0);
+    let cd = disc_cd(n, lat, 1.5, 3.0, t);
+    eprintln!("n {n} t {t} lateral {lat}: C_D {cd:.4}");
+}
+
+/// The coarse row of the disc study (docs/validation.md): 12 cells across the disc, 1.6 s
+/// (24 diameters of travel). The study gives 1.27 at 12 cells and 1.18 at 16 in this box,
+/// converging from above towards the experiments' 1.17 (Hoerner).
+#[test]
+fn coarse_disc_drag_is_near_experiment() {
+    let cd = disc_cd(12, 4.0, 1.5, 3.0, 1.6);
+    eprintln!("embedded disc, 12 cells across: C_D {cd:.3} (experiments 1.17)");
+    assert!(cd > 1.17 && cd < 1.17 * 1.1, "C_D {cd:.3}");
+}
+
+/// The embedded coupling gives the same bits with one and two threads.
+#[test]
+fn embedded_is_thread_count_independent() {
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| disc_cd(8, 3.0, 1.0, 1.5, 0.02))
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.to_bits(), b.to_bits(), "{a} vs {b}");
+}
+
+/// A membrane across a duct (periodic across, far field at both ends, the air entering at
+/// `u_in`) with the fabric's law: at steady state, `(p_up - p_down, u_through, law dp)`,
+/// from cells a few cells away from the membrane on each side.
+fn duct(nz: usize, u_in: f64, law: Option<Law>) -> (f64, f64, f64) {
+    let l = 0.2;
+    let fp = paradyn_fluid::Params {
+        cells: Cells::Each([4, 4, nz]),
+        length_m: Some([l, l, 2.0]),
+        lower_m: Some([-0.5 * l, -0.5 * l, -1.0]),
+        boundaries: Some(Boundaries {
+            x_lo: Boundary::Periodic,
+            x_hi: Boundary::Periodic,
+            y_lo: Boundary::Periodic,
+            y_hi: Boundary::Periodic,
+            z_lo: Boundary::FarField,
+            z_hi: Boundary::FarField,
+        }),
+        ..paradyn_fluid::Params::default()
+    };
+    let amb = Ambient {
+        rho: RHO,
+        p: 1e5,
+        velocity: [0.0, 0.0, u_in],
+    };
+    let mut fl = Fluid::new(&fp, amb, [0.0; 3]).unwrap();
+    let mesh = rectangle(l, l, 3, 3, 1);
+    let mut st = State::at_rest(&mesh.nodes);
+    st.x.iter_mut().for_each(|x| *x -= 0.5 * l);
+    st.y.iter_mut().for_each(|y| *y -= 0.5 * l);
+    st.z.iter_mut().for_each(|z| *z = 0.013);
+    let np = st.len();
+    let mut geom = NodeGeometry::new(np);
+    geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
+    let mut emb = Embedded::new(law);
+    let mut loads = Loads::sized(np, 0);
+    let mut t = 0.0;
+    while t < 0.12 {
+        emb.block(&mut fl, &mesh.triangles, &Points::from_state(&st, &geom));
+        let r = fl.step_stable([0.0; 3], 1e-3);
+        assert!(r.ok());
+        t += r.dt_s;
+        loads.clear();
+        emb.loads(
+            &fl,
+            &mesh.triangles,
+            &Points::from_state(&st, &geom),
+            &mut loads,
+        );
+    }
+    let g = fl.grid();
+    let zc = &g.axes[2].centres;
+    let k_up = zc.partition_point(|&z| z < -0.25);
+    let k_dn = zc.partition_point(|&z| z < 0.25);
+    let avg = |k: usize, v: usize| -> f64 {
+        let mut s = 0.0;
+        for j in 0..4 {
+            for i in 0..4 {
+                s += fl.state().prim(g.idx(i, j, k))[v];
+            }
+        }
+        s / 16.0
+    };
+    let dp = avg(k_up, 4) - avg(k_dn, 4);
+    let u = avg(k_dn, 3);
+    let law_dp = law.map_or(f64::NAN, |l| l.pressure_jump(u));
+    (dp, u, law_dp)
+}
+
+#[test]
+fn porous_membrane_follows_the_ergun_law_at_any_cell_size() {
+    let law = Porosity::default().law(1.81e-5, RHO);
+    for nz in [16, 40, 100] {
+        let (dp, u, want) = duct(nz, 2.0, law);
+        eprintln!("duct {nz} cells: dp {dp:.2} Pa at {u:.4} m/s, Ergun {want:.2} Pa");
+        assert!(u > 0.05, "some flow passes: {u}");
+        assert!((dp / want - 1.0).abs() < 0.01, "{nz} cells: {dp} vs {want}");
+    }
+}
+
+#[test]
+fn impermeable_membrane_does_not_leak() {
+    let (dp, u, _) = duct(40, 2.0, None);
+    eprintln!("impermeable duct: dp {dp:.1} Pa, u behind {u:.2e} m/s");
+    assert!(u.abs() < 1e-3 * 2.0, "leak {u} m/s");
+    assert!(dp > 0.0);
+}
+
+/// Cells whose centre is inside the convex polyhedron `mesh` (outward normals).
+fn inside_cells(
+    grid: &paradyn_fluid::Grid,
+    mesh: &paradyn_canopy::Mesh,
+    c: [f64; 3],
+) -> Vec<usize> {
+    let planes: Vec<([f64; 3], [f64; 3])> = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let p = t.map(|i| {
+                let q = mesh.nodes.get(i as usize);
+                [q[0] + c[0], q[1] + c[1], q[2] + c[2]]
+            });
+            let e1 = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
+            let e2 = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
+            let n = [
+                e1[1] * e2[2] - e1[2] * e2[1],
+                e1[2] * e2[0] - e1[0] * e2[2],
+                e1[0] * e2[1] - e1[1] * e2[0],
+            ];
+            (p[0], n)
+        })
+        .collect();
+    let [nx, ny, nz] = grid.dims();
+    let mut out = Vec::new();
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let x = grid.centre(i, j, k);
+                if planes.iter().all(|(p, n)| {
+                    (x[0] - p[0]) * n[0] + (x[1] - p[1]) * n[1] + (x[2] - p[2]) * n[2] < 0.0
+                }) {
+                    out.push(grid.idx(i, j, k));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// A closed impermeable sphere holding air at 1.3 times the outside pressure, carried with
+/// the grid (which moves obliquely through still air): the air inside stays inside.
+#[test]
+fn closed_sphere_holds_its_air() {
+    let fp = paradyn_fluid::Params {
+        cells: Cells::Each([20, 20, 20]),
+        length_m: Some([1.0; 3]),
+        ..paradyn_fluid::Params::default()
+    };
+    let mut fl = Fluid::new(&fp, Ambient::still(RHO, 1e5), [0.0; 3]).unwrap();
+    let mesh = icosphere(0.31, 3);
+    let c0 = [0.013, -0.021, 0.007];
+    let inside = inside_cells(fl.grid(), &mesh, c0);
+    assert!(inside.len() > 400, "{} cells inside", inside.len());
+    {
+        let g = fl.grid().clone();
+        let st = fl.state_mut();
+        for &c in &inside {
+            st.set_prim(c, [1.3 * RHO, 0.0, 0.0, 0.0, 1.3e5]);
+        }
+        let _ = g;
+    }
+    let w = [3.0, -2.0, 5.0];
+    let mut st = State::at_rest(&mesh.nodes);
+    for i in 0..st.len() {
+        st.x[i] += c0[0];
+        st.y[i] += c0[1];
+        st.z[i] += c0[2];
+        st.vx[i] = w[0];
+        st.vy[i] = w[1];
+        st.vz[i] = w[2];
+    }
+    let np = st.len();
+    let mut geom = NodeGeometry::new(np);
+    let mut emb = Embedded::new(None);
+    let mut loads = Loads::sized(np, 0);
+    let mass = |fl: &Fluid| -> f64 {
+        let g = fl.grid();
+        inside
+            .iter()
+            .map(|&c| {
+                let [i, j, k] = g.ijk(c);
+                fl.state().prim(c)[0] * g.volume(i, j, k)
+            })
+            .sum()
+    };
+    let m0 = mass(&fl);
+    let mut max_jump: f64 = 0.0;
+    for _ in 0..150 {
+        geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
+        emb.block(&mut fl, &mesh.triangles, &Points::from_state(&st, &geom));
+        let r = fl.step_stable(w, 1e-3);
+        assert!(r.ok());
+        loads.clear();
+        let er = emb.loads(
+            &fl,
+            &mesh.triangles,
+            &Points::from_state(&st, &geom),
+            &mut loads,
+        );
+        max_jump = max_jump.max(er.max_pressure_jump_pa);
+        for i in 0..np {
+            st.x[i] += w[0] * r.dt_s;
+            st.y[i] += w[1] * r.dt_s;
+            st.z[i] += w[2] * r.dt_s;
+        }
+    }
+    let m1 = mass(&fl);
+    eprintln!("sphere: mass inside {m0:.9} -> {m1:.9} kg, largest jump {max_jump:.0} Pa");
+    assert!(max_jump > 1e4, "the wall holds the pressure: {max_jump}");
+    assert!(((m1 - m0) / m0).abs() < 1e-6, "{m0} -> {m1}");
+}
+
+/// In a periodic box the air's momentum change is exactly the opposite of the impulse the
+/// membrane received, for a sphere moving through the grid, with either method.
+#[test]
+fn both_methods_conserve_momentum() {
+    for method in ["embedded", "penalty"] {
+        let fp = paradyn_fluid::Params {
+            cells: Cells::Each([16, 16, 16]),
+            length_m: Some([1.0; 3]),
+            boundaries: Some(Boundaries::all(Boundary::Periodic)),
+            ..paradyn_fluid::Params::default()
+        };
+        let mut fl = Fluid::new(&fp, Ambient::still(RHO, 1e5), [0.0; 3]).unwrap();
+        let mesh = icosphere(0.2, 2);
+        let mut st = State::at_rest(&mesh.nodes);
+        let v = [12.0, -4.0, 3.0];
+        for i in 0..st.len() {
+            st.vx[i] = v[0];
+            st.vy[i] = v[1];
+            st.vz[i] = v[2];
+        }
+        let np = st.len();
+        let mut geom = NodeGeometry::new(np);
+        let mut emb = Embedded::new(None);
+        let mut pen = Penalty::new(
+            Params {
+                porosity: Porosity::Impermeable,
+                sides: paradyn_coupling::Sides::Both,
+                ..Params::default()
+            },
+            np,
+        )
+        .unwrap();
+        let mut loads = Loads::sized(np, 0);
+        let p0 = fl.compute_diagnostics().momentum_kgmps;
+        let mut impulse = [0.0; 3];
+        // A fixed step: the penalty's forces go into the next fluid step.
+        let dt = 0.5 * fl.stable_dt([0.0; 3]);
+        for _ in 0..60 {
+            geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
+            if method == "embedded" {
+                emb.block(&mut fl, &mesh.triangles, &Points::from_state(&st, &geom));
+                let r = fl.step(dt, [0.0; 3]);
+                assert!(r.ok());
+                loads.clear();
+                let er = emb.loads(
+                    &fl,
+                    &mesh.triangles,
+                    &Points::from_state(&st, &geom),
+                    &mut loads,
+                );
+                for d in 0..3 {
+                    impulse[d] += er.force_on_structure_n[d] * dt;
+                }
+            } else {
+                let r = fl.step(dt, [0.0; 3]);
+                assert!(r.ok());
+                loads.clear();
+                fl.sources_mut().clear();
+                // Applied in the next fluid step: counted then.
+                let cr = pen.couple(&mut fl, &Points::from_state(&st, &geom), dt, &mut loads);
+                for d in 0..3 {
+                    impulse[d] += cr.force_on_structure_n[d] * dt;
+                }
+            }
+            for i in 0..np {
+                st.x[i] += v[0] * dt;
+                st.y[i] += v[1] * dt;
+                st.z[i] += v[2] * dt;
+            }
+        }
+        if method == "penalty" {
+            // The last deposit goes in with one more step.
+            assert!(fl.step(dt, [0.0; 3]).ok());
+        }
+        let p1 = fl.compute_diagnostics().momentum_kgmps;
+        let scale = impulse.iter().map(|x| x.abs()).fold(0.0, f64::max);
+        eprintln!(
+            "{method}: impulse {impulse:?}, air change {:?}",
+            [p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]]
+        );
+        assert!(scale > 1e-3, "{method}: the membrane pushes the air");
+        for d in 0..3 {
+            let err = (p1[d] - p0[d]) + impulse[d];
+            assert!(
+                err.abs() < 1e-9 * scale.max(1.0),
+                "{method} axis {d}: {err}"
+            );
+        }
+    }
+}
