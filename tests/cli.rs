@@ -277,9 +277,17 @@ fn same_config_gives_bit_identical_outputs() {
 }
 
 #[cfg(unix)]
+/// SIGINT, SIGTERM and SIGHUP all finish the outputs (issue 13: TERM and HUP used to leave a
+/// truncated MCAP and no summary).
 #[test]
 fn ctrl_c_finalises_the_outputs_and_exits_130() {
-    let d = tmp("sigint").join("run");
+    for sig in ["INT", "TERM", "HUP"] {
+        interrupted_run_finalises(sig);
+    }
+}
+
+fn interrupted_run_finalises(sig: &str) {
+    let d = tmp(&format!("sig{sig}")).join("run");
     // A deliberately slow run: fixed tiny RK4 steps.
     let mut child = bin()
         .args([
@@ -302,12 +310,12 @@ fn ctrl_c_finalises_the_outputs_and_exits_130() {
     std::thread::sleep(std::time::Duration::from_millis(500));
     let pid = child.id().to_string();
     assert!(Command::new("kill")
-        .args(["-INT", &pid])
+        .args([&format!("-{sig}"), &pid])
         .status()
         .unwrap()
         .success());
     let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(130));
+    assert_eq!(status.code(), Some(130), "SIG{sig}");
     let o = run(&["inspect", d.join("run.mcap").to_str().unwrap()]);
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{text}");

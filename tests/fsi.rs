@@ -274,3 +274,40 @@ fn a_drop_with_the_coupled_opening_lands_with_a_continuous_trajectory() {
     }
     assert!(out.join("inflation.csv").exists() && out.join("canopy.pvd").exists());
 }
+
+/// An interrupted inflation says so and leaves its steady figures empty (issue 13: it used to
+/// report a steady C_D over an unfinished run).
+#[test]
+fn an_interrupted_inflation_is_marked_and_has_no_steady_figures() {
+    let d = tmp("inflate-int").join("run");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_paradyn"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["inflate", "--config", COARSE, "--quiet", "--out"])
+        .arg(&d)
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while !d.join("run.mcap").exists() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let pid = child.id().to_string();
+    assert!(Command::new("kill")
+        .args(["-TERM", &pid])
+        .status()
+        .unwrap()
+        .success());
+    assert_eq!(child.wait().unwrap().code(), Some(130));
+    let s = summary(&d);
+    assert_eq!(s["interrupted"], true, "{s}");
+    assert!(s["t_end_s"].as_f64().unwrap() < 0.8);
+    for k in [
+        "steady_cd",
+        "steady_drag_area_m2",
+        "fill_time_s",
+        "opening_load_factor",
+    ] {
+        assert!(s[k].is_null(), "{k} = {}", s[k]);
+    }
+    assert_eq!(s["coupling_method"], "penalty");
+}

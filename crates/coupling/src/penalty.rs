@@ -139,8 +139,12 @@ pub enum Method {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Params {
-    /// Coupling method, `penalty` or `embedded`. Default `penalty`.
-    pub method: Method,
+    /// Coupling method, `penalty` or `embedded`. Default: the command's, `embedded` for
+    /// `coeffs` (an open canopy, resolved by the grid) and `penalty` for `inflate` and the
+    /// coupled opening of `drop` (the folded cone is thinner than a cell: the dual edges of
+    /// the grid pass beside it, docs/fsi.md). [`Params::method_or`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub method: Option<Method>,
     /// Penalty scale factor `p_f` in `k = p_f K A^2 / V`. Default 0.1 (the LS-DYNA default
     /// `PFAC`).
     pub penalty_factor: f64,
@@ -161,7 +165,7 @@ pub struct Params {
 impl Default for Params {
     fn default() -> Self {
         Self {
-            method: Method::Penalty,
+            method: None,
             penalty_factor: 0.1,
             damping: 0.0,
             sides: Sides::Inner,
@@ -173,6 +177,11 @@ impl Default for Params {
 }
 
 impl Params {
+    /// The method, or `default` where the config leaves it to the command.
+    pub fn method_or(&self, default: Method) -> Method {
+        self.method.unwrap_or(default)
+    }
+
     /// Check every key; errors name `coupling.<key>`.
     pub fn validate(&self) -> InputResult {
         check::positive("coupling.penalty_factor", self.penalty_factor)?;

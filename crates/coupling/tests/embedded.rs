@@ -10,19 +10,63 @@ use paradyn_fluid::{Ambient, Boundaries, Boundary, Cells, Fluid, Stretch};
 
 const RHO: f64 = 1.2;
 
-/// A rigid disc of radius `r` moving face-on at `v` (along -z) through still air, the grid
-/// moving with it; `cells` across the disc's diameter in the uniform core, the box `lateral`
-/// diameters wide (stretched outside the core), `up`/`down` diameters before/behind. Returns
-/// the mean `C_D` over the last quarter of `t_end`.
+/// A rigid disc of radius 1 m moving face-on at 30 m/s (along -z) through still air, the
+/// grid moving with it; `cells` across the disc's diameter in the uniform core, the box
+/// `lateral` diameters wide (stretched outside the core), `up`/`down` diameters
+/// before/behind. Returns the mean `C_D` over the last quarter of `t_end`.
 pub fn disc_cd(cells: usize, lateral: f64, up: f64, down: f64, t_end: f64) -> f64 {
-    let r = 1.0;
+    let mesh = circular_membrane(1.0, cells.max(8), 1);
+    body_cd(&mesh, 1.0, cells, lateral, up, down, t_end)
+}
+
+/// A hemispherical shell of radius `r` (the pole at `z = r`, the rim at `z = 0`): concave side
+/// towards -z. `rings` latitude rings, `4 rings` sectors.
+fn hemisphere(r: f64, rings: usize) -> paradyn_canopy::Mesh {
+    let mut m = paradyn_canopy::Mesh::default();
+    let ns = 4 * rings;
+    m.nodes.push([0.0, 0.0, r]);
+    for i in 1..=rings {
+        let th = 0.5 * std::f64::consts::PI * i as f64 / rings as f64;
+        for j in 0..ns {
+            let ph = 2.0 * std::f64::consts::PI * j as f64 / ns as f64;
+            m.nodes.push([
+                r * th.sin() * ph.cos(),
+                r * th.sin() * ph.sin(),
+                r * th.cos(),
+            ]);
+        }
+    }
+    let at = |i: usize, j: usize| (1 + (i - 1) * ns + j % ns) as u32;
+    for j in 0..ns {
+        m.triangles.push([0, at(1, j), at(1, j + 1)]);
+    }
+    for i in 1..rings {
+        for j in 0..ns {
+            m.triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+            m.triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+        }
+    }
+    m.triangle_part = vec![1; m.triangles.len()];
+    m
+}
+
+/// A rigid impermeable body (`mesh`, frontal radius `r`, its front at about z = 0) moving at
+/// 30 m/s along -z, as [`disc_cd`]. `C_D` on the frontal area.
+pub fn body_cd(
+    mesh: &paradyn_canopy::Mesh,
+    r: f64,
+    cells: usize,
+    lateral: f64,
+    up: f64,
+    down: f64,
+    t_end: f64,
+) -> f64 {
     let v = -30.0;
     let d = 2.0 * r;
     let h = d / cells as f64;
-    let mesh = circular_membrane(r, cells.max(8), 1);
     let mut st = State::at_rest(&mesh.nodes);
-    // Disc at z = 0 offset by a quarter cell from the centres.
-    st.z.iter_mut().for_each(|z| *z = 0.25 * h);
+    // Offset by a quarter cell from the centres.
+    st.z.iter_mut().for_each(|z| *z += 0.25 * h);
     st.vz.iter_mut().for_each(|x| *x = v);
     let np = st.len();
     // Uniform core 1.5 D across and from 0.5 D before to 1 D behind; stretched outside.

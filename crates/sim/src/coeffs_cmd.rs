@@ -20,6 +20,10 @@
 //! `flight.canopy_table`), `coefficients.csv` (per angle: means, standard deviations over the
 //! window, projected area), `history.csv` and `run.mcap` (`/fsi/state` for every run, times
 //! offset run after run), canopy snapshots at the end of each run, PNG plots of C_D and C_m.
+//!
+//! The coupling is the embedded sharp interface unless `fsi.coupling.method` says otherwise:
+//! the open canopy is resolved by the grid, and the penalty method's cell-wide blocking
+//! over-predicts the drag (docs/fsi.md).
 
 use paradyn_canopy::CanopyMesh;
 use paradyn_core::error::check;
@@ -28,6 +32,13 @@ use paradyn_record::csv::CsvWriter;
 use paradyn_record::mcap::foxglove::LogLevel;
 use paradyn_record::plot::{line_plot, Series};
 use serde::{Deserialize, Serialize};
+
+/// The coupling method `coeffs` uses: the config's, else the embedded interface.
+fn coupling_method(cfg: &Config) -> paradyn_coupling::Method {
+    cfg.fsi
+        .coupling
+        .method_or(paradyn_coupling::Method::Embedded)
+}
 use serde_json::json;
 
 use crate::fsi::{FsiSystem, PayloadMode};
@@ -68,6 +79,11 @@ pub struct CoeffsParams {
     /// `rho V^2 / (gamma M^2)` at the same density, so the dynamic pressure and the Reynolds
     /// number stay and the acoustic time step grows with `1 / M`. In (0, 0.6]. Default none.
     pub mach: Option<f64>,
+    /// Hold the canopy rigid in its inflated design shape (every node fixed, moving with the
+    /// system): the rigid-body procedure of the validation ladder, which separates the
+    /// fluid's and the coupling's part of the drag from the fabric's deformation. Default
+    /// false (the flexible canopy).
+    pub rigid: bool,
 }
 
 impl Default for CoeffsParams {
@@ -83,6 +99,7 @@ impl Default for CoeffsParams {
             batches: 5,
             dt_max_s: 1e-3,
             mach: None,
+            rigid: false,
         }
     }
 }
@@ -259,11 +276,19 @@ pub fn run_angle(
     let dir = FsiSystem::velocity_direction(alpha_deg.to_radians());
     let v = dir.map(|d| d * cp.speed_mps);
     let mut fsi = cfg.fsi.clone();
+    fsi.coupling.method = Some(coupling_method(cfg));
     if let Some(m) = cp.mach {
         let rho = crate::fsi::ambient_at(cp.altitude_m, [0.0; 3]).rho;
         fsi.ambient_pressure_pa =
             Some(rho * cp.speed_mps * cp.speed_mps / (cfg.fsi.fluid.gamma * m * m));
     }
+    let all: Vec<u32>;
+    let held: &[u32] = if cp.rigid {
+        all = (0..mesh.inflated.len() as u32).collect();
+        &all
+    } else {
+        &mesh.vent
+    };
     let mut sys = FsiSystem::new(
         cfg,
         &fsi,
@@ -274,7 +299,7 @@ pub fn run_angle(
         v,
         [0.0; 3],
         PayloadMode::Fixed,
-        &mesh.vent,
+        &held,
     )?;
     let (mut cd, mut cl, mut cm, mut area) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut ts: Vec<f64> = Vec::new();
@@ -548,6 +573,8 @@ impl Scenario for CoeffsScenario {
             "dcm_dalpha_per_rad": slope.unwrap_or(f64::NAN),
             "statically_stable": slope.is_some_and(|s| s < 0.0),
             "speed_mps": cp.speed_mps,
+            "coupling_method": coupling_method(cfg),
+            "rigid": cp.rigid,
             "mach": cp.mach.unwrap_or_else(|| {
                 let a = crate::fsi::ambient_at(cp.altitude_m, [0.0; 3]);
                 let p = cfg.fsi.ambient_pressure_pa.unwrap_or(a.p);

@@ -341,7 +341,7 @@ impl FsiSystem {
     /// Advance one coupled step of at most `dt_max` (s). Never fails; faults are reported.
     pub fn step(&mut self, dt_max: f64) -> FsiStep {
         let w = self.v_o_mps;
-        let embedded = self.penalty.params().method == Method::Embedded;
+        let embedded = self.penalty.params().method == Some(Method::Embedded);
         let tris = &self.mesh.mesh.triangles;
         if embedded {
             // 1'. The embedded walls from the current shape, for this fluid step.

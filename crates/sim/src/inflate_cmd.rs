@@ -358,8 +358,13 @@ impl Scenario for InflateScenario {
                 pts(&|r| r.speed_mps),
             )?;
         }
+        // An unfinished run has no steady figures (null in the summary).
+        let done = failure.is_none() && !interrupted;
+        let steady = |x: f64| if done { x } else { f64::NAN };
         let summary = json!({
             "t_end_s": sys.time_s(),
+            "interrupted": interrupted,
+            "coupling_method": cfg.fsi.coupling.method_or(paradyn_coupling::Method::Penalty),
             "coupled_steps": steps,
             "wall_time_s": wall,
             "fluid_cells": cells,
@@ -371,14 +376,14 @@ impl Scenario for InflateScenario {
             "final_speed_mps": (sys.v_o_mps[0].powi(2) + sys.v_o_mps[1].powi(2) + sys.v_o_mps[2].powi(2)).sqrt(),
             "payload_mode": match ip.payload { PayloadMode::Free => "free", PayloadMode::Fixed => "fixed" },
             "initial_projected_area_m2": rows.first().map_or(f64::NAN, |r| r.projected_area_m2),
-            "steady_projected_area_m2": fig.steady_projected_area_m2,
-            "fill_time_s": fig.fill_time_s,
-            "fill_constant_n": fig.fill_time_s * ip.speed_mps / dc,
+            "steady_projected_area_m2": steady(fig.steady_projected_area_m2),
+            "fill_time_s": steady(fig.fill_time_s),
+            "fill_constant_n": steady(fig.fill_time_s * ip.speed_mps / dc),
             "peak_line_force_n": fig.peak_line_force_n,
             "peak_line_force_t_s": fig.peak_line_force_t_s,
-            "steady_drag_area_m2": fig.steady_drag_area_m2,
-            "steady_cd": fig.steady_drag_area_m2 / s0,
-            "opening_load_factor": fig.peak_line_force_n / (q_ls * fig.steady_drag_area_m2),
+            "steady_drag_area_m2": steady(fig.steady_drag_area_m2),
+            "steady_cd": steady(fig.steady_drag_area_m2 / s0),
+            "opening_load_factor": steady(fig.peak_line_force_n / (q_ls * fig.steady_drag_area_m2)),
             "max_penetration_m": max_pen,
             "max_penetration_over_cell": max_pen / dx_min,
             "diverged": failure.is_some(),
