@@ -35,6 +35,10 @@ struct Common {
     /// No progress bar and no summary on the terminal.
     #[arg(long)]
     quiet: bool,
+    /// Replace a previous run in `--out` (a directory holding a run's `config.toml`);
+    /// without it a non-empty `--out` is refused.
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Subcommand)]
@@ -160,10 +164,13 @@ fn run_scenario<S: Scenario>(command: &str, c: &Common) -> u8 {
         Err(e) => return input_error(&e),
     };
     let out_dir = c.out.clone().unwrap_or_else(|| default_out_dir(command));
-    if let Err(e) = paradyn_record::rundir::RunDir::create(&out_dir) {
-        eprintln!("error: --out {}: {e}", out_dir.display());
-        return 2;
-    }
+    let _lock = match open_out_dir(&out_dir, c.force) {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("error: --out {}: {e}", out_dir.display());
+            return 2;
+        }
+    };
     let interrupt = Arc::new(AtomicBool::new(false));
     {
         let flag = interrupt.clone();
@@ -208,6 +215,63 @@ fn run_scenario<S: Scenario>(command: &str, c: &Common) -> u8 {
             }
             e.exit_code() as u8
         }
+    }
+}
+
+/// The lock file of a run directory, removed when the run ends.
+struct OutLock(PathBuf);
+
+impl Drop for OutLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+/// Name of the lock file a run holds in its output directory.
+const LOCK_FILE: &str = ".paradyn-run.lock";
+
+/// Open the output directory for one run (issue 13): refuse a non-empty directory unless
+/// `force` and it holds a previous run (its `config.toml`), which is then removed whole;
+/// check that it is writable; take its lock (a second run into the same directory is
+/// refused while the first holds it).
+fn open_out_dir(dir: &Path, force: bool) -> Result<OutLock, String> {
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        let n = entries.count();
+        if n > 0 {
+            if dir.join(LOCK_FILE).exists() {
+                return Err(
+                    "another run is writing into it (its lock file is there; remove \
+                     it if that run was killed)"
+                        .into(),
+                );
+            }
+            if !force {
+                return Err(format!(
+                    "holds {n} entries (a previous run?); choose a new or empty directory, \
+                     or pass --force to replace a previous run"
+                ));
+            }
+            if !dir.join("config.toml").is_file() {
+                return Err("is not a paradyn run directory (no config.toml): --force \
+                     replaces only a previous run"
+                    .into());
+            }
+            std::fs::remove_dir_all(dir)
+                .map_err(|e| format!("cannot remove the previous run: {e}"))?;
+        }
+    }
+    paradyn_record::rundir::RunDir::create(dir).map_err(|e| e.to_string())?;
+    let lock = dir.join(LOCK_FILE);
+    match std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&lock)
+    {
+        Ok(_) => Ok(OutLock(lock)),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            Err("another run is writing into it".into())
+        }
+        Err(e) => Err(format!("not writable: {e}")),
     }
 }
 

@@ -591,3 +591,54 @@ fn a_stretched_fluid_grid_gets_rectilinear_vtk_snapshots() {
     assert!(vtr.contains("<RectilinearGrid WholeExtent=\"0 12 0 10 0 8\">"));
     assert!(vtr.contains("<Coordinates>"));
 }
+
+/// `--out` never mixes two runs (issue 13): a directory holding a run is refused unless
+/// `--force`, which replaces the run whole; `--force` never empties a directory that is not a
+/// run; a directory another run holds locked is refused.
+#[test]
+fn out_refuses_a_previous_run_unless_forced() {
+    let d = tmp("clobber").join("run");
+    let first = run(&[&["drop", "--out", d.to_str().unwrap()], SHORT].concat());
+    assert!(first.status.success());
+    std::fs::write(d.join("stale.txt"), "from an earlier run").unwrap();
+    let again = run(&[&["drop", "--out", d.to_str().unwrap()], SHORT].concat());
+    assert_eq!(again.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(err.contains("--out") && err.contains("--force"), "{err}");
+    assert!(
+        d.join("stale.txt").exists(),
+        "a refused run touches nothing"
+    );
+    let forced = run(&[&["drop", "--force", "--out", d.to_str().unwrap()], SHORT].concat());
+    assert!(
+        forced.status.success(),
+        "{}",
+        String::from_utf8_lossy(&forced.stderr)
+    );
+    assert!(
+        !d.join("stale.txt").exists(),
+        "the previous run is replaced whole"
+    );
+    assert!(d.join("summary.json").exists() && !d.join(".paradyn-run.lock").exists());
+    // Not a run: --force refuses to empty it.
+    let other = tmp("clobber-other");
+    std::fs::write(other.join("notes.txt"), "mine").unwrap();
+    let o = run(&[
+        &["drop", "--force", "--out", other.to_str().unwrap()],
+        SHORT,
+    ]
+    .concat());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not a paradyn run"));
+    assert!(other.join("notes.txt").exists());
+    // Locked by another run.
+    let locked = tmp("clobber-locked");
+    std::fs::write(locked.join(".paradyn-run.lock"), "").unwrap();
+    let o = run(&[
+        &["drop", "--force", "--out", locked.to_str().unwrap()],
+        SHORT,
+    ]
+    .concat());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("another run"));
+}

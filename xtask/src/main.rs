@@ -39,9 +39,9 @@ fn main() -> Result<()> {
     let task = std::env::args().nth(1).unwrap_or_default();
     match task.as_str() {
         "ci" => run(Command::new("bash").arg(".ci/run")),
-        "mesh" => paradyn(&["mesh", "--quiet", "--out", "meshes"]),
+        "mesh" => paradyn(&["mesh", "--quiet", "--force", "--out", "meshes"]),
         "regen" => {
-            paradyn(&["mesh", "--quiet", "--out", "meshes"])?;
+            paradyn(&["mesh", "--quiet", "--force", "--out", "meshes"])?;
             run(Command::new("cargo")
                 .args(["test", "--test", "default_config"])
                 .env("PARADYN_REGEN", "1"))
@@ -50,7 +50,7 @@ fn main() -> Result<()> {
         "validate" => {
             for cmd in ["drop", "stability", "fluid", "mesh"] {
                 let out = format!("runs/validate-{cmd}");
-                paradyn(&[cmd, "--out", &out])?;
+                paradyn(&[cmd, "--force", "--out", &out])?;
             }
             Ok(())
         }
