@@ -168,7 +168,11 @@ fn disc_study() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(4.0);
-    let cd = disc_cd(n, lat, 1.5, 3.0, t);
+    let cd = if std::env::var_os("CUP").is_some() {
+        body_cd(&hemisphere(1.0, n), 1.0, n, lat, 1.5, 3.0, t)
+    } else {
+        disc_cd(n, lat, 1.5, 3.0, t)
+    };
     eprintln!("n {n} t {t} lateral {lat}: C_D {cd:.4}");
 }
 

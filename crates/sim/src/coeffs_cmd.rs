@@ -299,7 +299,7 @@ pub fn run_angle(
         v,
         [0.0; 3],
         PayloadMode::Fixed,
-        &held,
+        held,
     )?;
     let (mut cd, mut cl, mut cm, mut area) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut ts: Vec<f64> = Vec::new();
