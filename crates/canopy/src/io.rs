@@ -36,8 +36,63 @@ pub struct MeshError {
 
 impl From<MeshError> for InputError {
     fn from(e: MeshError) -> Self {
-        InputError::new(format!("{}:{}", e.source_name, e.line), e.reason)
+        if e.line == 0 {
+            InputError::new(e.source_name, e.reason)
+        } else {
+            InputError::new(format!("{}:{}", e.source_name, e.line), e.reason)
+        }
     }
+}
+
+/// Largest coordinate magnitude a mesh may hold, m (a parachute is metres to tens of metres;
+/// 1e300 made the cloth area infinite).
+pub const MAX_COORDINATE_M: f64 = 1e5;
+
+/// Refuse a triangle (file node tags `tags`, on line `ln`) of zero area.
+fn check_triangle(
+    src: &str,
+    mesh: &Mesh,
+    t: [u32; 3],
+    tags: [u64; 3],
+    ln: usize,
+) -> Result<(), MeshError> {
+    let p = t.map(|i| mesh.nodes.get(i as usize));
+    let e1 = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
+    let e2 = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
+    let c = [
+        e1[1] * e2[2] - e1[2] * e2[1],
+        e1[2] * e2[0] - e1[0] * e2[2],
+        e1[0] * e2[1] - e1[1] * e2[0],
+    ];
+    let area2 = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+    let scale = (e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2])
+        .max(e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]);
+    if !(area2 > 1e-12 * scale) {
+        return Err(l_err(
+            src,
+            ln,
+            format!(
+                "triangle on nodes {} {} {} has zero area",
+                tags[0], tags[1], tags[2]
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Refuse a mesh with nodes and no elements.
+fn check_has_elements(src: &str, mesh: &Mesh) -> Result<(), MeshError> {
+    if mesh.triangles.is_empty() && mesh.segments.is_empty() {
+        return Err(l_err(
+            src,
+            0,
+            format!(
+                "{} nodes and no elements (triangles or segments)",
+                mesh.nodes.len()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 struct Lines<'a> {
@@ -258,7 +313,8 @@ pub fn read_gmsh(text: &str, source: &str) -> Result<Mesh, MeshError> {
                         return Err(l.err(ln3, "parametric nodes are not supported"));
                     }
                     if ver >= 4.1 {
-                        let mut tags = Vec::with_capacity(nb);
+                        // Grown from the data, never from the header's count.
+                        let mut tags = Vec::with_capacity(nb.min(4096));
                         for _ in 0..nb {
                             let (ln4, r) = l.expect_line("a node tag")?;
                             tags.push((
@@ -387,14 +443,16 @@ pub fn read_gmsh(text: &str, source: &str) -> Result<Mesh, MeshError> {
             .ok_or_else(|| l.err(ln, format!("element refers to unknown node {tag}")))
     };
     for (v, dim, tag, ln) in raw_tris {
-        mesh.triangles
-            .push([find(v[0], ln)?, find(v[1], ln)?, find(v[2], ln)?]);
+        let t = [find(v[0], ln)?, find(v[1], ln)?, find(v[2], ln)?];
+        check_triangle(source, &mesh, t, v, ln)?;
+        mesh.triangles.push(t);
         mesh.triangle_part.push(part_of(dim, tag));
     }
     for (v, dim, tag, ln) in raw_segs {
         mesh.segments.push([find(v[0], ln)?, find(v[1], ln)?]);
         mesh.segment_part.push(part_of(dim, tag));
     }
+    check_has_elements(source, &mesh)?;
     mesh.check().map_err(|e| l.err(0, e))?;
     Ok(mesh)
 }
@@ -412,6 +470,13 @@ fn add_node(
             src,
             ln,
             format!("node {tag} has non-finite coordinates"),
+        ));
+    }
+    if p.iter().any(|v| v.abs() > MAX_COORDINATE_M) {
+        return Err(l_err(
+            src,
+            ln,
+            format!("node {tag} has a coordinate beyond {MAX_COORDINATE_M:e} m"),
         ));
     }
     if index.insert(tag, mesh.nodes.len() as u32).is_some() {
@@ -631,6 +696,7 @@ pub fn read_lsdyna(text: &str, source: &str) -> Result<Mesh, MeshError> {
         if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
             return Err(l_err(source, ln, "degenerate shell (repeated node)"));
         }
+        check_triangle(source, &mesh, t, v, ln)?;
         mesh.triangles.push(t);
         mesh.triangle_part.push(p);
     }
@@ -642,6 +708,7 @@ pub fn read_lsdyna(text: &str, source: &str) -> Result<Mesh, MeshError> {
         mesh.segments.push(s);
         mesh.segment_part.push(p);
     }
+    check_has_elements(source, &mesh)?;
     Ok(mesh)
 }
 
@@ -870,6 +937,41 @@ $Entities\n0 0 1 0\n3 0 0 0 1 1 0 1 5 0\n$EndEntities\n$Nodes\n1 3\n3 2 0 3\n\
         assert_eq!(m.nodes.len(), 3);
         assert_eq!(m.triangles, vec![[0, 1, 2]]);
         assert_eq!(m.triangle_part, vec![part::BAND]);
+    }
+
+    /// A v4.0 file with three nodes (`nodes`, one per line, tag then x y z) and `elements`.
+    fn v40(nodes: &str, elements: &str) -> String {
+        let n = nodes.lines().count();
+        format!(
+            "$MeshFormat\n4 0 8\n$EndMeshFormat\n$Nodes\n1 {n}\n3 2 0 {n}\n{nodes}$EndNodes\n{elements}"
+        )
+    }
+
+    /// Hostile meshes are refused naming the file's line and its node tags (issue 13).
+    #[test]
+    fn bad_meshes_are_refused_with_line_and_tags() {
+        let els = "$Elements\n1 1\n3 2 2 1\n1 10 20 30\n$EndElements\n";
+        let err = |t: &str| read_gmsh(t, "m.msh").unwrap_err();
+        // Zero area: three collinear nodes.
+        let e = err(&v40("10 0 0 0\n20 1 0 0\n30 2 0 0\n", els));
+        assert!(
+            e.line > 0 && e.reason.contains("10 20 30") && e.reason.contains("zero area"),
+            "{e:?}"
+        );
+        // A coordinate of 1e300.
+        let e = err(&v40("10 0 0 0\n20 1e300 0 0\n30 0 1 0\n", els));
+        assert_eq!(e.line, 8, "{e:?}");
+        assert!(e.reason.contains("node 20"), "{e:?}");
+        // Nodes and no elements: named by the file alone (no ':0').
+        let e = err(&v40("10 0 0 0\n20 1 0 0\n30 0 1 0\n", ""));
+        assert!(e.reason.contains("no elements"), "{e:?}");
+        let ie: paradyn_core::InputError = e.into();
+        assert!(!ie.to_string().contains("m.msh:0"), "{ie}");
+        // A header promising 4e12 nodes in a block holding three: an error, not a 64 TB
+        // allocation.
+        let t = "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\n1 4000000000000 1 3\n\
+2 1 0 4000000000000\n1\n2\n3\n0 0 0\n1 0 0\n0 1 0\n$EndNodes\n";
+        assert!(read_gmsh(t, "huge.msh").is_err());
     }
 
     #[test]
