@@ -63,8 +63,8 @@ enum Command {
     Inspect {
         /// The `.mcap` file.
         file: PathBuf,
-        /// Export this topic.
-        #[arg(long)]
+        /// Export this topic (with `--csv`).
+        #[arg(long, requires = "csv")]
         topic: Option<String>,
         /// Write the topic as CSV to standard output.
         #[arg(long, requires = "topic")]
@@ -293,6 +293,8 @@ fn inspect(file: &Path, topic: Option<&str>, csv: bool) -> u8 {
             let stdout = std::io::stdout();
             match paradyn_record::mcap::export_topic_csv(file, t, &mut stdout.lock()) {
                 Ok(_) => 0,
+                // `inspect --topic T --csv | head`: the reader has what it wanted.
+                Err(e) if e.is_broken_pipe() => 0,
                 Err(e) => {
                     eprintln!("error: {}: {e}", file.display());
                     2

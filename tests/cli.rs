@@ -642,3 +642,54 @@ fn out_refuses_a_previous_run_unless_forced() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("another run"));
 }
+
+/// `inspect --topic` needs `--csv` (it was silently ignored), and `inspect --csv | head` ends
+/// quietly with exit 0 when the reader closes the pipe (issue 13).
+#[test]
+fn inspect_topic_needs_csv_and_survives_a_closed_pipe() {
+    let d = tmp("inspect-pipe").join("run");
+    // The default drop: its CSV (about 450 kB) is far more than a pipe holds.
+    assert!(run(&["drop", "--quiet", "--out", d.to_str().unwrap()])
+        .status
+        .success());
+    let mcap = d.join("run.mcap");
+    let o = run(&[
+        "inspect",
+        mcap.to_str().unwrap(),
+        "--topic",
+        "/flight/state",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--csv"));
+    let mut child = bin()
+        .args([
+            "inspect",
+            mcap.to_str().unwrap(),
+            "--topic",
+            "/flight/state",
+            "--csv",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    {
+        use std::io::Read;
+        let mut out = child.stdout.take().unwrap();
+        let mut buf = [0u8; 64];
+        out.read_exact(&mut buf).unwrap();
+        // Dropping `out` closes the pipe, as `head` does.
+    }
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        o.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

@@ -75,6 +75,12 @@ impl Error {
         }
     }
 
+    /// True when the reader of a caller-supplied stream went away (`| head`): not a failure
+    /// of the command.
+    pub fn is_broken_pipe(&self) -> bool {
+        matches!(self, Error::Stream(e) if e.kind() == std::io::ErrorKind::BrokenPipe)
+    }
+
     /// Wraps an I/O error with the path it concerns.
     pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
         move |source| Error::Io {
