@@ -33,8 +33,12 @@
 //! Each blocked face gives the structure `A (p_L* - p_R*) e_d` (the two sides' wall
 //! pressures, [`paradyn_fluid::walls`]); the fluid loses exactly that momentum. The force
 //! goes to the crossing triangles (shared equally between layers) and to their nodes with the
-//! crossing's barycentric weights, so the power on the structure is the power the fluid
-//! gives. The acoustic stiffness of the air, `-d dp/du_w` per face, goes to the nodes as an
+//! crossing's barycentric weights. The face's piston is the membrane's normal velocity
+//! projected on the axis, `u_w = n_d (n . v)` (`n` the triangle's unit normal): a membrane
+//! sliding along itself pumps nothing (with `u_w = v_d` the staircase faces of an oblique
+//! membrane in tangential motion compress on one axis and rarefy on the other, without bound
+//! for a cell between two walls). The power balance is then exact over a plane membrane
+//! (`sum_d A |n_d| dp n_d^2 = dp A`) rather than per face. The acoustic stiffness of the air, `-d dp/du_w` per face, goes to the nodes as an
 //! implicit normal damping ([`paradyn_canopy::Loads::damping`]) about the velocity the face
 //! saw: the loads are lagged by one fluid step and an explicit `Z A` on a fabric node of
 //! areal mass `m / A` is unstable once `2 Z dt > m / A` (about 0.05 kg/m^2 against
@@ -71,6 +75,8 @@ struct Crossing {
     lam: [f64; 3],
     /// `|n_x| + |n_y| + |n_z|` of the triangle.
     l1: f64,
+    /// The triangle's unit normal.
+    n: [f64; 3],
 }
 
 /// What one embedded coupling call did.
@@ -133,6 +139,7 @@ fn rasterise(grid: &Grid, t: u32, ids: [u32; 3], x: [[f64; 3]; 3], out: &mut Vec
         return;
     }
     let l1 = (cr[0].abs() + cr[1].abs() + cr[2].abs()) / len;
+    let nrm = cr.map(|c| c / len);
     let dims = grid.dims();
     for d in 0..3 {
         let (a1, a2) = ((d + 1) % 3, (d + 2) % 3);
@@ -211,6 +218,7 @@ fn rasterise(grid: &Grid, t: u32, ids: [u32; 3], x: [[f64; 3]; 3], out: &mut Vec
                     tri: t,
                     lam,
                     l1,
+                    n: nrm,
                 });
             }
         }
@@ -280,13 +288,15 @@ impl Embedded {
             let (mut a, mut b, mut vel) = (0.0, 0.0, 0.0);
             for c in &self.crossings[s..e] {
                 let ids = triangles[c.tri as usize];
-                let v: f64 = (0..3)
+                // The face's piston: the membrane's normal velocity, its component along
+                // e_d (tangential motion pumps nothing).
+                let vn: f64 = (0..3)
                     .map(|m| {
                         let i = ids[m] as usize;
-                        c.lam[m] * [pts.vx[i], pts.vy[i], pts.vz[i]][d]
+                        c.lam[m] * (pts.vx[i] * c.n[0] + pts.vy[i] * c.n[1] + pts.vz[i] * c.n[2])
                     })
                     .sum();
-                vel += v;
+                vel += vn * c.n[d];
                 if let Some(l) = self.law {
                     a += l.a * c.l1;
                     b += l.b * c.l1 * c.l1;
@@ -357,8 +367,7 @@ impl Embedded {
                         1 => loads.fy[i] += fm,
                         _ => loads.fz[i] += fm,
                     }
-                    let nn = pts.normals[i];
-                    loads.damping[i] += c.lam[m] * damp * nn[d] * nn[d];
+                    loads.damping[i] += c.lam[m] * damp * c.n[d] * c.n[d];
                 }
             }
         }
