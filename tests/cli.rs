@@ -693,3 +693,49 @@ fn inspect_topic_needs_csv_and_survives_a_closed_pipe() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// Inputs that used to run (and fail at run time, exit 3, or print a 301-digit number) are
+/// refused at load time: exit 2, the message naming the key or the file line, no output
+/// directory (issue 13).
+#[test]
+fn hostile_values_are_refused_at_load_time() {
+    let d = tmp("hostile");
+    let table = |name: &str, body: &str| -> String {
+        let p = d.join(name);
+        std::fs::write(&p, format!("alpha_deg,cd,cl,cm_cp\n{body}")).unwrap();
+        format!("flight.canopy_table=\"{}\"", p.display())
+    };
+    let rows: Vec<(String, &str)> = vec![
+        (
+            "payload.mass_kg=1e300".into(),
+            "payload.mass_kg: must be within [0.001, 100000], got 1e300",
+        ),
+        (
+            table("one.csv", "0,0.62,0,0\n"),
+            "one.csv:2: a table needs at least two rows",
+        ),
+        (
+            table("neg.csv", "0,-0.62,0,0\n10,0.6,0,0\n"),
+            "neg.csv:2: column `cd`: the drag coefficient must be >= 0",
+        ),
+        (
+            table("big.csv", "0,1e300,0,0\n10,0.6,0,0\n"),
+            "big.csv:2: column `cd`: 1e300 is not an aerodynamic coefficient",
+        ),
+    ];
+    for (i, (set, want)) in rows.iter().enumerate() {
+        let out = d.join(format!("run{i}"));
+        let o = run(&[
+            "drop",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            set,
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{set}: {err}");
+        assert!(err.contains(want), "{set}: {err}");
+        assert!(!out.exists(), "{set}: no output directory on exit 2");
+    }
+}

@@ -61,13 +61,24 @@ pub mod check {
         }
     }
 
+    /// A number for a message: plain for ordinary magnitudes, scientific beyond (1e300 is
+    /// not printed as 301 digits).
+    pub fn num(x: f64) -> String {
+        let a = x.abs();
+        if x != 0.0 && a.is_finite() && !(1e-4..1e9).contains(&a) {
+            format!("{x:e}")
+        } else {
+            format!("{x}")
+        }
+    }
+
     /// `x` must be finite and > 0.
     pub fn positive(key: &str, x: f64) -> InputResult {
         finite(key, x)?;
         if x > 0.0 {
             Ok(())
         } else {
-            Err(InputError::new(key, format!("must be > 0, got {x}")))
+            Err(InputError::new(key, format!("must be > 0, got {}", num(x))))
         }
     }
 
@@ -77,7 +88,10 @@ pub mod check {
         if x >= 0.0 {
             Ok(())
         } else {
-            Err(InputError::new(key, format!("must be >= 0, got {x}")))
+            Err(InputError::new(
+                key,
+                format!("must be >= 0, got {}", num(x)),
+            ))
         }
     }
 
@@ -89,7 +103,7 @@ pub mod check {
         } else {
             Err(InputError::new(
                 key,
-                format!("must be within [{lo}, {hi}], got {x}"),
+                format!("must be within [{}, {}], got {}", num(lo), num(hi), num(x)),
             ))
         }
     }

@@ -152,7 +152,8 @@ impl TableLoads {
         ] {
             if let Some(a) = t.extended_from_deg() {
                 w.push(format!(
-                    "{name} stops at {a} deg; extended to 180 deg with even columns held and odd                      columns falling linearly to 0"
+                    "{name} stops at {a} deg; extended to 180 deg with even columns held and odd \
+                     columns falling linearly to 0"
                 ));
             }
         }

@@ -84,7 +84,8 @@ impl PayloadParams {
     /// Validate; keys are prefixed `payload.`.
     pub fn validate(&self) -> Result<(), InputError> {
         let w = |e: InputError| e.within("payload");
-        check::positive("mass_kg", self.mass_kg).map_err(w)?;
+        // Heavy airdrop platforms are about 20 t; 1e300 overflowed the state at t = 0.
+        check::in_range("mass_kg", self.mass_kg, 1e-3, 1e5).map_err(w)?;
         check::positive("inertia_axial_kg_m2", self.inertia_axial_kg_m2).map_err(w)?;
         check::positive("inertia_transverse_kg_m2", self.inertia_transverse_kg_m2).map_err(w)?;
         if self.inertia_axial_kg_m2 > 2.0 * self.inertia_transverse_kg_m2 {

@@ -125,6 +125,10 @@ fn err(source: &str, line: usize, reason: impl Into<String>) -> InputError {
     InputError::new(format!("{source}:{line}"), reason)
 }
 
+/// Largest magnitude a table's coefficient may have (a canopy's or a payload's coefficients
+/// are of order 1; 1e300 overflowed the loads).
+pub const MAX_COEFFICIENT: f64 = 100.0;
+
 /// Shared CSV parser: header check, numbers, monotonic angles, symmetric extension.
 /// The text without a leading UTF-8 byte-order mark (spreadsheets write one; the TOML reader
 /// strips it too).
@@ -187,6 +191,25 @@ fn parse_table(
                     format!("column `{}` must be finite, got {v}", header[k]),
                 ));
             }
+            if k > 0 && v.abs() > MAX_COEFFICIENT {
+                return Err(err(
+                    source,
+                    ln,
+                    format!(
+                        "column `{}`: {} is not an aerodynamic coefficient (|value| <= \
+                         {MAX_COEFFICIENT})",
+                        header[k],
+                        paradyn_core::error::check::num(v)
+                    ),
+                ));
+            }
+            if k > 0 && header[k] == "cd" && v < 0.0 {
+                return Err(err(
+                    source,
+                    ln,
+                    format!("column `cd`: the drag coefficient must be >= 0, got {v}"),
+                ));
+            }
             if k == 0 {
                 if !(-180.0..=180.0).contains(&v) {
                     return Err(err(
@@ -212,6 +235,13 @@ fn parse_table(
     }
     if alpha_deg.is_empty() {
         return Err(err(source, last_line + 1, "table has no data rows"));
+    }
+    if alpha_deg.len() < 2 {
+        return Err(err(
+            source,
+            first_line,
+            "a table needs at least two rows (one angle gives no variation with alpha)",
+        ));
     }
     if alpha_deg[0] >= 0.0 {
         // Only alpha >= 0 given: extend by symmetry.
