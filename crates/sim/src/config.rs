@@ -143,10 +143,36 @@ pub fn from_table<T: DeserializeOwned>(table: toml::Table) -> Result<T, InputErr
     })
 }
 
+/// Keys that name the variant of an internally tagged enum section (`porosity.model`,
+/// `problem.kind`, a distribution's `dist`): a user table with another variant replaces the
+/// default's whole instead of merging into it.
+const TAG_KEYS: [&str; 3] = ["model", "kind", "dist"];
+
+/// Merge `user` into `base` (the resolved defaults): tables merge key by key, any other value
+/// (and a table of another enum variant) replaces. So a key the user leaves out always takes
+/// the outer default (issue 13: `--set fsi.fluid.cfl=0.7` used to reset `fsi.fluid.cells` to
+/// the fluid solver's own default, and `--set fsi.coupling.sides=...` the penalty factor).
+pub fn merge_into_defaults(base: &mut toml::Table, user: toml::Table) {
+    for (k, uv) in user {
+        match (base.get_mut(&k), uv) {
+            (Some(Value::Table(bt)), Value::Table(ut))
+                if !TAG_KEYS
+                    .iter()
+                    .any(|t| ut.get(*t).is_some_and(|v| bt.get(*t) != Some(v))) =>
+            {
+                merge_into_defaults(bt, ut)
+            }
+            (_, uv) => {
+                base.insert(k, uv);
+            }
+        }
+    }
+}
+
 /// Load, override, deserialise and validate a configuration.
 pub fn load<T>(src: &ConfigSource) -> Result<Loaded<T>, InputError>
 where
-    T: DeserializeOwned + Serialize + Validate,
+    T: DeserializeOwned + Serialize + Validate + Default,
 {
     let (mut table, base_dir) = match &src.file {
         Some(path) => {
@@ -169,7 +195,10 @@ where
     for set in &src.sets {
         apply_set(&mut table, set)?;
     }
-    let config: T = from_table(table)?;
+    let mut base = toml::Table::try_from(T::default())
+        .map_err(|e| InputError::new("config", format!("cannot serialise the defaults: {e}")))?;
+    merge_into_defaults(&mut base, table);
+    let config: T = from_table(base)?;
     config.validate()?;
     let resolved_toml = toml::to_string(&config)
         .map_err(|e| InputError::new("config", format!("cannot serialise resolved config: {e}")))?;

@@ -10,7 +10,7 @@ use crate::{Loaded, RunContext, SimError, Validate};
 /// One command's scenario.
 pub trait Scenario {
     /// The configuration sections this command reads.
-    type Config: DeserializeOwned + Serialize + Validate;
+    type Config: DeserializeOwned + Serialize + Validate + Default;
     /// Everything the run needs, read and checked.
     type Prepared;
 
