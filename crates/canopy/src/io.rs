@@ -67,7 +67,7 @@ fn check_triangle(
     let area2 = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
     let scale = (e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2])
         .max(e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]);
-    if !(area2 > 1e-12 * scale) {
+    if area2.is_nan() || area2 <= 1e-12 * scale {
         return Err(l_err(
             src,
             ln,

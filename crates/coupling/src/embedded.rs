@@ -33,12 +33,13 @@
 //! Each blocked face gives the structure `A (p_L* - p_R*) e_d` (the two sides' wall
 //! pressures, [`paradyn_fluid::walls`]); the fluid loses exactly that momentum. The force
 //! goes to the crossing triangles (shared equally between layers) and to their nodes with the
-//! crossing's barycentric weights. The face's piston is the membrane's normal velocity
-//! projected on the axis, `u_w = n_d (n . v)` (`n` the triangle's unit normal): a membrane
-//! sliding along itself pumps nothing (with `u_w = v_d` the staircase faces of an oblique
-//! membrane in tangential motion compress on one axis and rarefy on the other, without bound
-//! for a cell between two walls). The power balance is then exact over a plane membrane
-//! (`sum_d A |n_d| dp n_d^2 = dp A`) rather than per face. The acoustic stiffness of the air, `-d dp/du_w` per face, goes to the nodes as an
+//! crossing's barycentric weights. The face's piston is the grid's velocity `w` plus the
+//! membrane's normal velocity relative to the grid, projected on the axis,
+//! `u_w = w_d + n_d (n . (v - w))` (`n` the triangle's unit normal): a membrane sliding along
+//! itself relative to the grid pumps nothing (with `u_w = v_d` the staircase faces of an
+//! oblique membrane in tangential motion compress on one axis and rarefy on the other,
+//! without bound for a cell between two walls). The power balance is then exact over a
+//! plane membrane (`sum_d A |n_d| dp n_d^2 = dp A`) rather than per face. The acoustic stiffness of the air, `-d dp/du_w` per face, goes to the nodes as an
 //! implicit normal damping ([`paradyn_canopy::Loads::damping`]) about the velocity the face
 //! saw: the loads are lagged by one fluid step and an explicit `Z A` on a fabric node of
 //! areal mass `m / A` is unstable once `2 Z dt > m / A` (about 0.05 kg/m^2 against
@@ -245,8 +246,16 @@ impl Embedded {
     }
 
     /// Find the faces the membrane `triangles` of `pts` (world positions and velocities)
-    /// crosses and block them in `fluid` for its next step(s).
-    pub fn block(&mut self, fluid: &mut Fluid, triangles: &[[u32; 3]], pts: &Points<'_>) {
+    /// crosses and block them in `fluid` for its next step(s), which moves at
+    /// `grid_velocity` (m/s, world).
+    pub fn block(
+        &mut self,
+        fluid: &mut Fluid,
+        triangles: &[[u32; 3]],
+        pts: &Points<'_>,
+        grid_velocity: [f64; 3],
+    ) {
+        let w = grid_velocity;
         let grid = fluid.grid();
         let o = fluid.state().origin_m;
         if self.per_tri.len() != triangles.len() {
@@ -288,15 +297,18 @@ impl Embedded {
             let (mut a, mut b, mut vel) = (0.0, 0.0, 0.0);
             for c in &self.crossings[s..e] {
                 let ids = triangles[c.tri as usize];
-                // The face's piston: the membrane's normal velocity, its component along
-                // e_d (tangential motion pumps nothing).
+                // The face's piston: the grid's velocity plus the membrane's normal velocity
+                // relative to the grid, along e_d (tangential motion pumps nothing).
                 let vn: f64 = (0..3)
                     .map(|m| {
                         let i = ids[m] as usize;
-                        c.lam[m] * (pts.vx[i] * c.n[0] + pts.vy[i] * c.n[1] + pts.vz[i] * c.n[2])
+                        c.lam[m]
+                            * ((pts.vx[i] - w[0]) * c.n[0]
+                                + (pts.vy[i] - w[1]) * c.n[1]
+                                + (pts.vz[i] - w[2]) * c.n[2])
                     })
                     .sum();
-                vel += vn * c.n[d];
+                vel += w[d] + vn * c.n[d];
                 if let Some(l) = self.law {
                     a += l.a * c.l1;
                     b += l.b * c.l1 * c.l1;

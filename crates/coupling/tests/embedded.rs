@@ -122,7 +122,12 @@ pub fn body_cd(
     let q = 0.5 * RHO * v * v;
     while t < t_end {
         geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
-        emb.block(&mut fl, &mesh.triangles, &Points::from_state(&st, &geom));
+        emb.block(
+            &mut fl,
+            &mesh.triangles,
+            &Points::from_state(&st, &geom),
+            [0.0, 0.0, v],
+        );
         let rep = fl.step_stable([0.0, 0.0, v], 1e-3);
         assert!(rep.ok(), "{rep:?}");
         let dt = rep.dt_s;
@@ -237,7 +242,12 @@ fn duct(nz: usize, u_in: f64, law: Option<Law>) -> (f64, f64, f64) {
     let mut loads = Loads::sized(np, 0);
     let mut t = 0.0;
     while t < 0.12 {
-        emb.block(&mut fl, &mesh.triangles, &Points::from_state(&st, &geom));
+        emb.block(
+            &mut fl,
+            &mesh.triangles,
+            &Points::from_state(&st, &geom),
+            [0.0; 3],
+        );
         let r = fl.step_stable([0.0; 3], 1e-3);
         assert!(r.ok());
         t += r.dt_s;
@@ -378,7 +388,7 @@ fn closed_sphere_holds_its_air() {
     let mut max_jump: f64 = 0.0;
     for _ in 0..150 {
         geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
-        emb.block(&mut fl, &mesh.triangles, &Points::from_state(&st, &geom));
+        emb.block(&mut fl, &mesh.triangles, &Points::from_state(&st, &geom), w);
         let r = fl.step_stable(w, 1e-3);
         assert!(r.ok());
         loads.clear();
@@ -441,7 +451,12 @@ fn both_methods_conserve_momentum() {
         for _ in 0..60 {
             geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
             if method == "embedded" {
-                emb.block(&mut fl, &mesh.triangles, &Points::from_state(&st, &geom));
+                emb.block(
+                    &mut fl,
+                    &mesh.triangles,
+                    &Points::from_state(&st, &geom),
+                    [0.0; 3],
+                );
                 let r = fl.step(dt, [0.0; 3]);
                 assert!(r.ok());
                 loads.clear();
@@ -490,4 +505,74 @@ fn both_methods_conserve_momentum() {
             );
         }
     }
+}
+
+/// Max |p - p0| after `steps` steps of a closed icosphere (radius 0.3 m, centred) whose nodes
+/// move at `vel(x)` (relative to the centre) plus `w`, in air moving at `w` with the grid.
+fn sphere_disturbance(w: [f64; 3], vel: impl Fn([f64; 3]) -> [f64; 3], steps: usize) -> f64 {
+    let fp = paradyn_fluid::Params {
+        cells: Cells::Each([20, 20, 20]),
+        length_m: Some([1.0; 3]),
+        boundaries: Some(Boundaries::all(Boundary::Periodic)),
+        ..paradyn_fluid::Params::default()
+    };
+    let amb = Ambient {
+        rho: RHO,
+        p: 1e5,
+        velocity: w,
+    };
+    let mut fl = Fluid::new(&fp, amb, [0.0; 3]).unwrap();
+    let mesh = icosphere(0.3, 4);
+    let mut st = State::at_rest(&mesh.nodes);
+    for i in 0..st.len() {
+        let v = vel([st.x[i], st.y[i], st.z[i]]);
+        st.vx[i] = w[0] + v[0];
+        st.vy[i] = w[1] + v[1];
+        st.vz[i] = w[2] + v[2];
+    }
+    let np = st.len();
+    let mut geom = NodeGeometry::new(np);
+    geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
+    let mut emb = Embedded::new(None);
+    let mut loads = Loads::sized(np, 0);
+    for _ in 0..steps {
+        // The shape moves with the grid and is otherwise held (a rigid rotation moves nodes
+        // along the surface): only the velocities matter for the wall fluxes.
+        emb.block(&mut fl, &mesh.triangles, &Points::from_state(&st, &geom), w);
+        let r = fl.step_stable(w, 1e-3);
+        assert!(r.ok());
+        loads.clear();
+        emb.loads(
+            &fl,
+            &mesh.triangles,
+            &Points::from_state(&st, &geom),
+            &mut loads,
+        );
+        for i in 0..np {
+            st.x[i] += w[0] * r.dt_s;
+            st.y[i] += w[1] * r.dt_s;
+            st.z[i] += w[2] * r.dt_s;
+        }
+    }
+    let n = fl.grid().n_cells();
+    (0..n)
+        .map(|c| (fl.state().prim(c)[4] - 1e5).abs())
+        .fold(0.0, f64::max)
+}
+
+/// A membrane at rest relative to air that moves with the grid disturbs nothing; one sliding
+/// along itself (a spinning sphere) pumps nothing beyond its facets' small normal motion.
+#[test]
+fn comoving_and_sliding_membranes_pump_no_air() {
+    let w = [10.0, -5.0, 20.0];
+    let d = sphere_disturbance(w, |_| [0.0; 3], 40);
+    eprintln!("co-moving sphere: max |dp| {d:.3e} Pa");
+    assert!(d < 1e-6, "{d} Pa");
+    // Spinning at 30 rad/s about z: 9 m/s at the equator; the acoustic scale rho c v is
+    // 3.8 kPa, what a wall that took the sliding velocity as a piston would put out.
+    let omega = 30.0;
+    let d = sphere_disturbance([0.0; 3], |x| [-omega * x[1], omega * x[0], 0.0], 40);
+    let scale = RHO * 340.0 * omega * 0.3;
+    eprintln!("spinning sphere: max |dp| {d:.1} Pa (acoustic scale {scale:.0} Pa)");
+    assert!(d < 0.05 * scale, "{d} Pa against {scale} Pa");
 }

@@ -357,3 +357,47 @@ mod tests {
         assert!((f.p_right - qr[4]).abs() < 1e-9 * qr[4]);
     }
 }
+
+#[cfg(test)]
+mod fluid_tests {
+    use super::Wall;
+    use crate::{Ambient, Boundaries, Boundary, Cells, Fluid, Params};
+
+    /// A wall at rest relative to air moving with the grid leaves the air as it is (the ALE
+    /// wall flux equals the regular flux of that state), along each axis.
+    #[test]
+    fn one_wall_in_comoving_air() {
+        for axis in 0..3u8 {
+            let w = [10.0, -5.0, 20.0];
+            let p = Params {
+                cells: Cells::Each([6, 6, 6]),
+                length_m: Some([1.0; 3]),
+                boundaries: Some(Boundaries::all(Boundary::Periodic)),
+                ..Params::default()
+            };
+            let amb = Ambient {
+                rho: 1.2,
+                p: 1e5,
+                velocity: w,
+            };
+            let mut f = Fluid::new(&p, amb, [0.0; 3]).unwrap();
+            f.set_walls(&[Wall {
+                axis,
+                left: [2, 2, 2],
+                velocity: w[axis as usize],
+                a: f64::INFINITY,
+                b: 0.0,
+            }]);
+            let r = f.step_stable(w, 1e-3);
+            assert!(r.ok());
+            let n = f.grid().n_cells();
+            let d = (0..n)
+                .map(|c| (f.state().prim(c)[4] - 1e5).abs())
+                .fold(0.0, f64::max);
+            let dv = (0..n)
+                .map(|c| (f.state().prim(c)[1] - w[0]).abs())
+                .fold(0.0, f64::max);
+            assert!(d < 1e-9 && dv < 1e-12, "axis {axis}: dp {d}, dvx {dv}");
+        }
+    }
+}

@@ -347,8 +347,12 @@ impl FsiSystem {
             // 1'. The embedded walls from the current shape, for this fluid step.
             let st = &self.state;
             self.geom.update(tris, &st.x, &st.y, &st.z);
-            self.embedded
-                .block(&mut self.fluid, tris, &Points::from_state(st, &self.geom));
+            self.embedded.block(
+                &mut self.fluid,
+                tris,
+                &Points::from_state(st, &self.geom),
+                w,
+            );
         }
         let fr = self.fluid.step_stable(w, dt_max);
         let dt = fr.dt_s;
