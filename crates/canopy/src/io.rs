@@ -57,16 +57,10 @@ fn check_triangle(
     ln: usize,
 ) -> Result<(), MeshError> {
     let p = t.map(|i| mesh.nodes.get(i as usize));
-    let e1 = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
-    let e2 = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
-    let c = [
-        e1[1] * e2[2] - e1[2] * e2[1],
-        e1[2] * e2[0] - e1[0] * e2[2],
-        e1[0] * e2[1] - e1[1] * e2[0],
-    ];
+    let c = crate::mesh::triangle_cross(p);
+    let sq = |a: usize, b: usize| (0..3).map(|d| (p[a][d] - p[b][d]).powi(2)).sum::<f64>();
     let area2 = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
-    let scale = (e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2])
-        .max(e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]);
+    let scale = sq(1, 0).max(sq(2, 0));
     if area2.is_nan() || area2 <= 1e-12 * scale {
         return Err(l_err(
             src,

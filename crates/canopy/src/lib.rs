@@ -26,7 +26,8 @@ pub use geometry::{
 };
 pub mod mesh;
 pub use mesh::{
-    circular_membrane, icosphere, part, rectangle, CanopyMesh, Mesh, MeshSummary, Shape,
+    circular_membrane, icosphere, part, rectangle, triangle_cross, CanopyMesh, Mesh, MeshSummary,
+    Shape,
 };
 pub mod fem;
 pub use fem::{

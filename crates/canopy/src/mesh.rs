@@ -268,6 +268,18 @@ pub fn rectangle(lx: f64, ly: f64, nx: usize, ny: usize, id: u32) -> Mesh {
     m
 }
 
+/// Twice the area vector of the triangle `p` (the cross product of its edges from `p[0]`;
+/// along the counter-clockwise normal).
+pub fn triangle_cross(p: [[f64; 3]; 3]) -> [f64; 3] {
+    let e1 = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
+    let e2 = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
+    [
+        e1[1] * e2[2] - e1[2] * e2[1],
+        e1[2] * e2[0] - e1[0] * e2[2],
+        e1[0] * e2[1] - e1[1] * e2[0],
+    ]
+}
+
 /// An icosphere: the icosahedron subdivided `n` times, projected onto the sphere of radius
 /// `r` (outward normals, part id 1). A closed surface for tests of the coupling and the
 /// membrane.

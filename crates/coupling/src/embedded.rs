@@ -128,13 +128,7 @@ fn centre_range(centres: &[f64], lo: f64, hi: f64) -> std::ops::Range<usize> {
 /// Every crossing of triangle `t` (nodes `ids`, local positions `x`) with the dual edges.
 fn rasterise(grid: &Grid, t: u32, ids: [u32; 3], x: [[f64; 3]; 3], out: &mut Vec<Crossing>) {
     out.clear();
-    let e1v = [x[1][0] - x[0][0], x[1][1] - x[0][1], x[1][2] - x[0][2]];
-    let e2v = [x[2][0] - x[0][0], x[2][1] - x[0][1], x[2][2] - x[0][2]];
-    let cr = [
-        e1v[1] * e2v[2] - e1v[2] * e2v[1],
-        e1v[2] * e2v[0] - e1v[0] * e2v[2],
-        e1v[0] * e2v[1] - e1v[1] * e2v[0],
-    ];
+    let cr = paradyn_canopy::triangle_cross(x);
     let len = (cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]).sqrt();
     if !(len > 0.0) {
         return;

@@ -4,7 +4,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use paradyn_canopy::{circular_membrane, icosphere, rectangle, Loads, State};
+use paradyn_canopy::{circular_membrane, icosphere, rectangle, triangle_cross, Loads, State};
 use paradyn_coupling::{Embedded, Law, NodeGeometry, Params, Penalty, Points, Porosity};
 use paradyn_fluid::{Ambient, Boundaries, Boundary, Cells, Fluid, Stretch};
 
@@ -297,6 +297,21 @@ fn impermeable_membrane_does_not_leak() {
     assert!(dp > 0.0);
 }
 
+/// The nodes of `mesh` shifted by `c`, each moving at `v(x)` (x the shifted position).
+fn moving(mesh: &paradyn_canopy::Mesh, c: [f64; 3], v: impl Fn([f64; 3]) -> [f64; 3]) -> State {
+    let mut st = State::at_rest(&mesh.nodes);
+    for i in 0..st.len() {
+        st.x[i] += c[0];
+        st.y[i] += c[1];
+        st.z[i] += c[2];
+        let u = v([st.x[i], st.y[i], st.z[i]]);
+        st.vx[i] = u[0];
+        st.vy[i] = u[1];
+        st.vz[i] = u[2];
+    }
+    st
+}
+
 /// Cells whose centre is inside the convex polyhedron `mesh` (outward normals).
 fn inside_cells(
     grid: &paradyn_fluid::Grid,
@@ -311,14 +326,7 @@ fn inside_cells(
                 let q = mesh.nodes.get(i as usize);
                 [q[0] + c[0], q[1] + c[1], q[2] + c[2]]
             });
-            let e1 = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
-            let e2 = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
-            let n = [
-                e1[1] * e2[2] - e1[2] * e2[1],
-                e1[2] * e2[0] - e1[0] * e2[2],
-                e1[0] * e2[1] - e1[1] * e2[0],
-            ];
-            (p[0], n)
+            (p[0], triangle_cross(p))
         })
         .collect();
     let [nx, ny, nz] = grid.dims();
@@ -361,15 +369,7 @@ fn closed_sphere_holds_its_air() {
         let _ = g;
     }
     let w = [3.0, -2.0, 5.0];
-    let mut st = State::at_rest(&mesh.nodes);
-    for i in 0..st.len() {
-        st.x[i] += c0[0];
-        st.y[i] += c0[1];
-        st.z[i] += c0[2];
-        st.vx[i] = w[0];
-        st.vy[i] = w[1];
-        st.vz[i] = w[2];
-    }
+    let mut st = moving(&mesh, c0, |_| w);
     let np = st.len();
     let mut geom = NodeGeometry::new(np);
     let mut emb = Embedded::new(None);
@@ -424,13 +424,8 @@ fn both_methods_conserve_momentum() {
         };
         let mut fl = Fluid::new(&fp, Ambient::still(RHO, 1e5), [0.0; 3]).unwrap();
         let mesh = icosphere(0.2, 2);
-        let mut st = State::at_rest(&mesh.nodes);
         let v = [12.0, -4.0, 3.0];
-        for i in 0..st.len() {
-            st.vx[i] = v[0];
-            st.vy[i] = v[1];
-            st.vz[i] = v[2];
-        }
+        let mut st = moving(&mesh, [0.0; 3], |_| v);
         let np = st.len();
         let mut geom = NodeGeometry::new(np);
         let mut emb = Embedded::new(None);
@@ -523,13 +518,10 @@ fn sphere_disturbance(w: [f64; 3], vel: impl Fn([f64; 3]) -> [f64; 3], steps: us
     };
     let mut fl = Fluid::new(&fp, amb, [0.0; 3]).unwrap();
     let mesh = icosphere(0.3, 4);
-    let mut st = State::at_rest(&mesh.nodes);
-    for i in 0..st.len() {
-        let v = vel([st.x[i], st.y[i], st.z[i]]);
-        st.vx[i] = w[0] + v[0];
-        st.vy[i] = w[1] + v[1];
-        st.vz[i] = w[2] + v[2];
-    }
+    let mut st = moving(&mesh, [0.0; 3], |x| {
+        let v = vel(x);
+        [w[0] + v[0], w[1] + v[1], w[2] + v[2]]
+    });
     let np = st.len();
     let mut geom = NodeGeometry::new(np);
     geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
