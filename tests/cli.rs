@@ -723,19 +723,7 @@ fn hostile_values_are_refused_at_load_time() {
             "big.csv:2: column `cd`: 1e300 is not an aerodynamic coefficient",
         ),
     ];
-    for (i, (set, want)) in rows.iter().enumerate() {
-        let out = d.join(format!("run{i}"));
-        let o = run(&[
-            "drop",
-            "--quiet",
-            "--out",
-            out.to_str().unwrap(),
-            "--set",
-            set,
-        ]);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{set}: {err}");
-        assert!(err.contains(want), "{set}: {err}");
-        assert!(!out.exists(), "{set}: no output directory on exit 2");
+    for (set, want) in &rows {
+        expect_bad_input(&["--set", set], want);
     }
 }
