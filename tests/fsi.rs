@@ -121,6 +121,8 @@ fn coefficients_are_mirror_symmetric_and_feed_the_flight_model() {
         "coeffs.average_from_s=0.2",
         "--set",
         "coeffs.window_s=0.1",
+        "--set",
+        "coeffs.rigid=true",
     ]);
     ok(&o);
     let s = summary(&out);
@@ -133,11 +135,13 @@ fn coefficients_are_mirror_symmetric_and_feed_the_flight_model() {
     };
     let (cd, cm) = (v("cd"), v("cm"));
     eprintln!("cd {cd:?} cm {cm:?}");
-    // The canopy and the grid are mirror-symmetric about x = 0: C_D even, C_m odd in alpha
-    // (to the asymmetry of the upwind sweeps' round-off and the mesh's node order).
-    assert!((cd[0] - cd[2]).abs() < 0.01 * cd[1], "C_D {cd:?}");
-    assert!((cm[0] + cm[2]).abs() < 0.02 * cm[2].abs(), "C_m {cm:?}");
-    assert!(cm[1].abs() < 0.02 * cm[2].abs(), "C_m(0) {cm:?}");
+    // The rigid canopy, the grid and the embedded interface are mirror-symmetric about x = 0:
+    // C_D even and C_m odd in alpha to round-off, not to 1 % (measured: 1e-15). The flexible
+    // canopy's flapping amplifies round-off into 2-5 % over a 0.3 s run (docs/fsi.md).
+    assert_eq!(s["coupling_method"], "embedded");
+    assert!((cd[0] - cd[2]).abs() < 1e-9 * cd[1], "C_D {cd:?}");
+    assert!((cm[0] + cm[2]).abs() < 1e-9 * cm[2].abs(), "C_m {cm:?}");
+    assert!(cm[1].abs() < 1e-9 * cm[2].abs(), "C_m(0) {cm:?}");
     // Restoring: C_m < 0 for alpha > 0.
     assert!(cm[2] < 0.0 && s["statically_stable"] == true);
     // The table it writes is a valid `flight.canopy_table`: angles 0 and 10 only, the -10 deg
