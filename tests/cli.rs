@@ -727,3 +727,60 @@ fn hostile_values_are_refused_at_load_time() {
         expect_bad_input(&["--set", set], want);
     }
 }
+
+/// A run's `config.toml` replays it bit for bit from another directory, also when its
+/// tables were given by relative paths (issue 13: the paths were written as given).
+#[test]
+fn config_toml_replays_the_run_from_anywhere() {
+    let d = tmp("replay");
+    let cfgdir = d.join("case");
+    std::fs::create_dir_all(&cfgdir).unwrap();
+    let table = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("solver-configs/canopy-dgb.csv"),
+    )
+    .unwrap();
+    std::fs::write(cfgdir.join("my-canopy.csv"), table).unwrap();
+    std::fs::write(
+        cfgdir.join("case.toml"),
+        "[flight]\ncanopy_table = \"my-canopy.csv\"\n[flight.initial]\naltitude_m = 150.0\n",
+    )
+    .unwrap();
+    let first = d.join("first");
+    let o = run(&[
+        "drop",
+        "--quiet",
+        "--config",
+        cfgdir.join("case.toml").to_str().unwrap(),
+        "--out",
+        first.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let resolved = std::fs::read_to_string(first.join("config.toml")).unwrap();
+    assert!(
+        !resolved.contains("\"my-canopy.csv\""),
+        "relative path kept: {resolved}"
+    );
+    // Replay from another working directory.
+    let again = d.join("again");
+    let o = bin()
+        .current_dir(std::env::temp_dir())
+        .args(["drop", "--quiet", "--config"])
+        .arg(first.join("config.toml"))
+        .arg("--out")
+        .arg(&again)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["trajectory.csv", "config.toml"] {
+        assert_eq!(
+            std::fs::read(first.join(f)).unwrap(),
+            std::fs::read(again.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    let (mut a, mut b) = (summary(&first), summary(&again));
+    for s in [&mut a, &mut b] {
+        s.as_object_mut().unwrap().remove("wall_time_s");
+    }
+    assert_eq!(a, b);
+}

@@ -169,6 +169,36 @@ pub fn merge_into_defaults(base: &mut toml::Table, user: toml::Table) {
     }
 }
 
+/// Keys holding file paths (or `builtin:NAME`). A relative path is made absolute against the
+/// config file's directory when loading, so the resolved `config.toml` a run writes replays
+/// from any directory (issue 13). Each is `section.key`.
+const PATH_KEYS: [&str; 4] = [
+    "flight.canopy_table",
+    "flight.payload_table",
+    "wind.profile_table",
+    "mesh.import_file",
+];
+
+fn absolute_paths(table: &mut toml::Table, base_dir: &Path) {
+    for key in PATH_KEYS {
+        let mut parts = key.split('.');
+        let (Some(section), Some(name)) = (parts.next(), parts.next()) else {
+            continue;
+        };
+        let Some(Value::Table(t)) = table.get_mut(section) else {
+            continue;
+        };
+        if let Some(Value::String(v)) = t.get_mut(name) {
+            let path = Path::new(v.as_str());
+            if !v.starts_with("builtin:") && path.is_relative() {
+                if let Ok(abs) = std::path::absolute(base_dir.join(path)) {
+                    *v = abs.display().to_string();
+                }
+            }
+        }
+    }
+}
+
 /// Load, override, deserialise and validate a configuration.
 pub fn load<T>(src: &ConfigSource) -> Result<Loaded<T>, InputError>
 where
@@ -198,6 +228,7 @@ where
     let mut base = toml::Table::try_from(T::default())
         .map_err(|e| InputError::new("config", format!("cannot serialise the defaults: {e}")))?;
     merge_into_defaults(&mut base, table);
+    absolute_paths(&mut base, &base_dir);
     let config: T = from_table(base)?;
     config.validate()?;
     let resolved_toml = toml::to_string(&config)
