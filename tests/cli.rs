@@ -784,3 +784,32 @@ fn config_toml_replays_the_run_from_anywhere() {
     }
     assert_eq!(a, b);
 }
+
+/// Grids too large to allocate are refused before anything is allocated or written (issue
+/// 13: 1e9 cells were killed by the out-of-memory killer after 107 s at 24 GB; 2000^3 FSI
+/// cells aborted with a backtrace after creating the output directory).
+#[test]
+fn oversized_grids_are_refused_before_allocating() {
+    let sod = "solver-configs/verification/sod-x.toml";
+    let coarse = "solver-configs/fsi-coarse.toml";
+    expect_bad(
+        "fluid",
+        &["--config", sod, "--set", "fluid.cells=1000000000"],
+        "fluid.cells: 1e27 cells would need about 2e20 GB",
+    );
+    expect_bad(
+        "fluid",
+        &["--config", sod, "--set", "problem.transverse_cells=100000"],
+        "problem.transverse_cells: 2e12 cells",
+    );
+    expect_bad(
+        "inflate",
+        &[
+            "--config",
+            coarse,
+            "--set",
+            "fsi.fluid.cells=[2000,2000,2000]",
+        ],
+        "fsi.fluid.cells: 8e9 cells",
+    );
+}

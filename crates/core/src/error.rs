@@ -66,7 +66,15 @@ pub mod check {
     pub fn num(x: f64) -> String {
         let a = x.abs();
         if x != 0.0 && a.is_finite() && !(1e-4..1e9).contains(&a) {
-            format!("{x:e}")
+            // Four significant digits, trailing zeros dropped: 1e300, 2.5e-7.
+            let s = format!("{x:.3e}");
+            let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+            let m = if m.contains('.') {
+                m.trim_end_matches('0').trim_end_matches('.')
+            } else {
+                m
+            };
+            format!("{m}e{e}")
         } else {
             format!("{x}")
         }

@@ -260,7 +260,41 @@ impl Default for Params {
     }
 }
 
+/// Most cells a grid may have: 1e8 cells take about 15-20 GB (about 135 B per cell, 48 more
+/// with embedded walls), the memory of a large workstation. Checked before anything is
+/// allocated (issue 13: 1e9 cells were killed by the out-of-memory killer after 107 s).
+pub const MAX_CELLS: u64 = 100_000_000;
+
+/// Bytes per cell the solver allocates, for estimates (measured 134.7 B, docs/performance.md,
+/// plus the embedded walls' masks), rounded up.
+pub const BYTES_PER_CELL_ESTIMATE: u64 = 200;
+
+/// Refuse `count` cells above [`MAX_CELLS`], naming `key` and the estimate.
+pub fn check_cell_count(key: &str, count: f64) -> InputResult {
+    if !(count <= MAX_CELLS as f64) {
+        return Err(InputError::new(
+            key,
+            format!(
+                "{} cells would need about {} GB (at most {} cells)",
+                check::num(count),
+                check::num((count * BYTES_PER_CELL_ESTIMATE as f64 / 1e9).round()),
+                check::num(MAX_CELLS as f64)
+            ),
+        ));
+    }
+    Ok(())
+}
+
 impl Params {
+    /// Cells of the grid (product over the axes; a float, so that a hostile count does not
+    /// overflow).
+    pub fn cell_count(&self) -> f64 {
+        match self.cells {
+            Cells::Axis(n) => (n as f64).powi(3),
+            Cells::Each(c) => c.iter().map(|&n| n as f64).product(),
+        }
+    }
+
     /// Check every key; the error names the key (without the `fluid.` prefix; use
     /// [`InputError::within`]).
     pub fn validate(&self) -> InputResult {
@@ -281,6 +315,7 @@ impl Params {
                 }
             }
         }
+        check_cell_count("cells", self.cell_count())?;
         if let Some(l) = self.length_m {
             for (d, &x) in l.iter().enumerate() {
                 if !(x.is_finite() && x > 0.0) {

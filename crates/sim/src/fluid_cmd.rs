@@ -78,6 +78,11 @@ impl Validate for FluidConfig {
             problem: self.problem.clone(),
         };
         pc.validate()?;
+        crate::setup::check_memory(
+            "fluid.cells",
+            (self.fluid.cell_count() * paradyn_fluid::params::BYTES_PER_CELL_ESTIMATE as f64)
+                as u64,
+        )?;
         if self.output.mcap_every_steps == 0 {
             return Err(InputError::new(
                 "output.mcap_every_steps",

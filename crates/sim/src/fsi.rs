@@ -129,6 +129,11 @@ impl FsiParams {
         self.fluid
             .validate()
             .map_err(|e| e.within("fluid").within("fsi"))?;
+        crate::setup::check_memory(
+            "fsi.fluid.cells",
+            (self.fluid.cell_count() * paradyn_fluid::params::BYTES_PER_CELL_ESTIMATE as f64)
+                as u64,
+        )?;
         check::in_range("lateral_dc", self.lateral_dc, 1.0, 20.0).map_err(w)?;
         check::in_range("upstream_dc", self.upstream_dc, 0.05, 20.0).map_err(w)?;
         check::in_range("downstream_dc", self.downstream_dc, 0.05, 20.0).map_err(w)?;

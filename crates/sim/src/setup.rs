@@ -176,6 +176,32 @@ pub fn parachute_body(canopy: &CanopyParams, lines: &LineParams) -> ParachuteBod
     }
 }
 
+/// Memory the machine has available now, bytes (`MemAvailable` of /proc/meminfo); `None`
+/// where that is not readable.
+pub fn available_memory_bytes() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// Refuse a run whose estimated memory `bytes` exceeds 90 % of what the machine has
+/// available, naming `key` and both figures (issue 13: checked before anything is allocated
+/// or the output directory exists).
+pub fn check_memory(key: &str, bytes: u64) -> Result<(), InputError> {
+    match available_memory_bytes() {
+        Some(avail) if bytes as f64 > 0.9 * avail as f64 => Err(InputError::new(
+            key,
+            format!(
+                "needs about {:.1} GB, more than the {:.1} GB this machine has available",
+                bytes as f64 / 1e9,
+                avail as f64 / 1e9
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
+
 enum Source {
     Builtin(String),
     File(PathBuf, String),

@@ -27,7 +27,16 @@ impl ProblemConfig {
     /// Validate both sections; keys are prefixed `fluid.` / `problem.`.
     pub fn validate(&self) -> InputResult {
         self.fluid.validate().map_err(|e| e.within("fluid"))?;
-        self.problem.validate().map_err(|e| e.within("problem"))
+        self.problem.validate().map_err(|e| e.within("problem"))?;
+        if let Problem::Riemann(rp) = &self.problem {
+            let n = match self.fluid.cells {
+                Cells::Axis(n) => n,
+                Cells::Each(c) => c[rp.axis.index()],
+            } as f64;
+            let t = rp.transverse_cells as f64;
+            crate::params::check_cell_count("problem.transverse_cells", n * t * t)?;
+        }
+        Ok(())
     }
 }
 
