@@ -510,9 +510,28 @@ impl FlightParams {
         )?;
         check::positive("max_time_s", self.max_time_s)?;
         check::positive("sample_dt_s", self.sample_dt_s)?;
+        // The record: about 2.7 kB per sample (MCAP and CSV of the default drop); 1e-9 s
+        // wrote 12.7 GB in 120 s (issue 13).
+        let samples = self.max_time_s / self.sample_dt_s;
+        if samples > MAX_SAMPLES {
+            return Err(InputError::new(
+                "sample_dt_s",
+                format!(
+                    "{} samples over max_time_s = {} s would write about {} GB (at most {} \
+                     samples)",
+                    check::num(samples.round()),
+                    self.max_time_s,
+                    check::num((samples * 2.7e3 / 1e9).round()),
+                    check::num(MAX_SAMPLES)
+                ),
+            ));
+        }
         Ok(())
     }
 }
+
+/// Most recorded samples a run may ask for (`max_time_s / sample_dt_s`): about 2.7 GB.
+pub const MAX_SAMPLES: f64 = 1e6;
 
 /// Mass properties and geometry of the parachute (canopy + suspension lines) as one rigid
 /// body hinged at O. Not a config section: the caller fills it from the canopy geometry.

@@ -107,6 +107,9 @@ impl Default for StabilityParams {
     }
 }
 
+/// Most gust amplitudes one `stability` run takes.
+pub const MAX_GUSTS: usize = 100;
+
 impl StabilityParams {
     /// Validate; keys are prefixed `stability.`.
     pub fn validate(&self) -> Result<(), InputError> {
@@ -115,6 +118,16 @@ impl StabilityParams {
 
     fn validate_inner(&self) -> Result<(), InputError> {
         check::in_range("altitude_m", self.altitude_m, 0.0, 80_000.0)?;
+        // Each amplitude is a 9DOF run of duration_s; 1e7 of them ran for minutes at 2 GB.
+        if self.gust_amplitudes_mps.len() > MAX_GUSTS {
+            return Err(InputError::new(
+                "gust_amplitudes_mps",
+                format!(
+                    "{} amplitudes, at most {MAX_GUSTS} (each is a simulation of duration_s)",
+                    self.gust_amplitudes_mps.len()
+                ),
+            ));
+        }
         for (i, &a) in self.gust_amplitudes_mps.iter().enumerate() {
             check::non_negative(&format!("gust_amplitudes_mps[{i}]"), a)?;
         }
