@@ -121,24 +121,18 @@ pub fn body_cd(
     let (mut cd, mut samples) = (0.0, 0usize);
     let q = 0.5 * RHO * v * v;
     while t < t_end {
-        geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
-        emb.block(
+        let (rep, er) = coupled_step(
+            &mut emb,
             &mut fl,
             &mesh.triangles,
-            &Points::from_state(&st, &geom),
+            &st,
+            &mut geom,
+            &mut loads,
             [0.0, 0.0, v],
+            None,
         );
-        let rep = fl.step_stable([0.0, 0.0, v], 1e-3);
-        assert!(rep.ok(), "{rep:?}");
         let dt = rep.dt_s;
         t += dt;
-        loads.clear();
-        let er = emb.loads(
-            &fl,
-            &mesh.triangles,
-            &Points::from_state(&st, &geom),
-            &mut loads,
-        );
         st.z.iter_mut().for_each(|z| *z += v * dt);
         if std::env::var_os("DISC_TRACE").is_some()
             && (t / 0.02).floor() != ((t - dt) / 0.02).floor()
@@ -242,22 +236,17 @@ fn duct(nz: usize, u_in: f64, law: Option<Law>) -> (f64, f64, f64) {
     let mut loads = Loads::sized(np, 0);
     let mut t = 0.0;
     while t < 0.12 {
-        emb.block(
+        let (r, _) = coupled_step(
+            &mut emb,
             &mut fl,
             &mesh.triangles,
-            &Points::from_state(&st, &geom),
-            [0.0; 3],
-        );
-        let r = fl.step_stable([0.0; 3], 1e-3);
-        assert!(r.ok());
-        t += r.dt_s;
-        loads.clear();
-        emb.loads(
-            &fl,
-            &mesh.triangles,
-            &Points::from_state(&st, &geom),
+            &st,
+            &mut geom,
             &mut loads,
+            [0.0; 3],
+            None,
         );
+        t += r.dt_s;
     }
     let g = fl.grid();
     let zc = &g.axes[2].centres;
@@ -295,6 +284,31 @@ fn impermeable_membrane_does_not_leak() {
     eprintln!("impermeable duct: dp {dp:.1} Pa, u behind {u:.2e} m/s");
     assert!(u.abs() < 1e-3 * 2.0, "leak {u} m/s");
     assert!(dp > 0.0);
+}
+
+/// One coupled step with the embedded method: block from the current shape, step the fluid
+/// (stable step up to 1 ms, or `dt`) with the grid at `w`, read the walls' loads.
+#[allow(clippy::too_many_arguments)]
+fn coupled_step(
+    emb: &mut Embedded,
+    fl: &mut Fluid,
+    tris: &[[u32; 3]],
+    st: &State,
+    geom: &mut NodeGeometry,
+    loads: &mut Loads,
+    w: [f64; 3],
+    dt: Option<f64>,
+) -> (paradyn_fluid::StepReport, paradyn_coupling::EmbeddedReport) {
+    geom.update(tris, &st.x, &st.y, &st.z);
+    emb.block(fl, tris, &Points::from_state(st, geom), w);
+    let r = match dt {
+        Some(dt) => fl.step(dt, w),
+        None => fl.step_stable(w, 1e-3),
+    };
+    assert!(r.ok(), "{r:?}");
+    loads.clear();
+    let er = emb.loads(fl, tris, &Points::from_state(st, geom), loads);
+    (r, er)
 }
 
 /// The nodes of `mesh` shifted by `c`, each moving at `v(x)` (x the shifted position).
@@ -387,16 +401,15 @@ fn closed_sphere_holds_its_air() {
     let m0 = mass(&fl);
     let mut max_jump: f64 = 0.0;
     for _ in 0..150 {
-        geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
-        emb.block(&mut fl, &mesh.triangles, &Points::from_state(&st, &geom), w);
-        let r = fl.step_stable(w, 1e-3);
-        assert!(r.ok());
-        loads.clear();
-        let er = emb.loads(
-            &fl,
+        let (r, er) = coupled_step(
+            &mut emb,
+            &mut fl,
             &mesh.triangles,
-            &Points::from_state(&st, &geom),
+            &st,
+            &mut geom,
             &mut loads,
+            w,
+            None,
         );
         max_jump = max_jump.max(er.max_pressure_jump_pa);
         for i in 0..np {
@@ -446,20 +459,15 @@ fn both_methods_conserve_momentum() {
         for _ in 0..60 {
             geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
             if method == "embedded" {
-                emb.block(
+                let (_, er) = coupled_step(
+                    &mut emb,
                     &mut fl,
                     &mesh.triangles,
-                    &Points::from_state(&st, &geom),
-                    [0.0; 3],
-                );
-                let r = fl.step(dt, [0.0; 3]);
-                assert!(r.ok());
-                loads.clear();
-                let er = emb.loads(
-                    &fl,
-                    &mesh.triangles,
-                    &Points::from_state(&st, &geom),
+                    &st,
+                    &mut geom,
                     &mut loads,
+                    [0.0; 3],
+                    Some(dt),
                 );
                 for d in 0..3 {
                     impulse[d] += er.force_on_structure_n[d] * dt;
@@ -530,15 +538,15 @@ fn sphere_disturbance(w: [f64; 3], vel: impl Fn([f64; 3]) -> [f64; 3], steps: us
     for _ in 0..steps {
         // The shape moves with the grid and is otherwise held (a rigid rotation moves nodes
         // along the surface): only the velocities matter for the wall fluxes.
-        emb.block(&mut fl, &mesh.triangles, &Points::from_state(&st, &geom), w);
-        let r = fl.step_stable(w, 1e-3);
-        assert!(r.ok());
-        loads.clear();
-        emb.loads(
-            &fl,
+        let (r, _) = coupled_step(
+            &mut emb,
+            &mut fl,
             &mesh.triangles,
-            &Points::from_state(&st, &geom),
+            &st,
+            &mut geom,
             &mut loads,
+            w,
+            None,
         );
         for i in 0..np {
             st.x[i] += w[0] * r.dt_s;
