@@ -68,16 +68,24 @@ use crate::Points;
 /// One triangle crossing one dual edge.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Crossing {
-    /// Sort key: axis, then the left cell's flat index.
-    key: (u8, u64),
     axis: u8,
     left: [u32; 3],
     tri: u32,
     lam: [f64; 3],
-    /// `|n_x| + |n_y| + |n_z|` of the triangle.
-    l1: f64,
     /// The triangle's unit normal.
     n: [f64; 3],
+}
+
+impl Crossing {
+    /// The blocked face as a sort key: axis, then the left cell in flat-index order.
+    fn face(&self) -> (u8, u32, u32, u32) {
+        (self.axis, self.left[2], self.left[1], self.left[0])
+    }
+
+    /// `|n_x| + |n_y| + |n_z|` of the triangle.
+    fn l1(&self) -> f64 {
+        self.n[0].abs() + self.n[1].abs() + self.n[2].abs()
+    }
 }
 
 /// What one embedded coupling call did.
@@ -87,8 +95,6 @@ pub struct EmbeddedReport {
     pub walls: usize,
     /// Triangle crossings (a face crossed by two layers counts two).
     pub crossings: usize,
-    /// Crossings outside the interior faces (near the box faces): not blocked.
-    pub dropped: usize,
     /// Triangles with a non-finite node (skipped).
     pub non_finite: usize,
     /// Total force on the structure, N.
@@ -133,7 +139,6 @@ fn rasterise(grid: &Grid, t: u32, ids: [u32; 3], x: [[f64; 3]; 3], out: &mut Vec
     if !(len > 0.0) {
         return;
     }
-    let l1 = (cr[0].abs() + cr[1].abs() + cr[2].abs()) / len;
     let nrm = cr.map(|c| c / len);
     let dims = grid.dims();
     for d in 0..3 {
@@ -204,15 +209,11 @@ fn rasterise(grid: &Grid, t: u32, ids: [u32; 3], x: [[f64; 3]; 3], out: &mut Vec
                 left[d] = i as u32;
                 left[a1] = j as u32;
                 left[a2] = k as u32;
-                let flat = left[0] as u64
-                    + dims[0] as u64 * (left[1] as u64 + dims[1] as u64 * left[2] as u64);
                 out.push(Crossing {
-                    key: (d as u8, flat),
                     axis: d as u8,
                     left,
                     tri: t,
                     lam,
-                    l1,
                     n: nrm,
                 });
             }
@@ -277,13 +278,13 @@ impl Embedded {
         for l in &self.per_tri {
             self.crossings.extend_from_slice(l);
         }
-        self.crossings.sort_unstable_by_key(|c| (c.key, c.tri));
+        self.crossings.sort_unstable_by_key(|c| (c.face(), c.tri));
         self.groups.clear();
         self.walls.clear();
         let mut s = 0;
         while s < self.crossings.len() {
             let mut e = s + 1;
-            while e < self.crossings.len() && self.crossings[e].key == self.crossings[s].key {
+            while e < self.crossings.len() && self.crossings[e].face() == self.crossings[s].face() {
                 e += 1;
             }
             let c0 = self.crossings[s];
@@ -304,8 +305,9 @@ impl Embedded {
                     .sum();
                 vel += w[d] + vn * c.n[d];
                 if let Some(l) = self.law {
-                    a += l.a * c.l1;
-                    b += l.b * c.l1 * c.l1;
+                    let l1 = c.l1();
+                    a += l.a * l1;
+                    b += l.b * l1 * l1;
                 }
             }
             let k = (e - s) as f64;
@@ -320,11 +322,15 @@ impl Embedded {
             self.groups.push((s as u32, e as u32));
             s = e;
         }
+        // Only interior faces are rasterised (crossings beyond the outer centres are skipped).
         let dropped = fluid.set_walls(&self.walls);
+        assert_eq!(
+            dropped, 0,
+            "the rasteriser produced a wall on the box's boundary"
+        );
         self.report = EmbeddedReport {
-            walls: self.walls.len() - dropped,
+            walls: self.walls.len(),
             crossings: self.crossings.len(),
-            dropped,
             non_finite: nf,
             ..EmbeddedReport::default()
         };
@@ -342,18 +348,12 @@ impl Embedded {
     ) -> EmbeddedReport {
         let n = pts.len();
         loads.enable_damping(n);
-        let walls = fluid.walls();
         let fluxes = fluid.wall_fluxes();
+        // Every wall was kept ([`Embedded::block`]), in order.
+        debug_assert_eq!(fluxes.len(), self.walls.len());
         let mut rep = self.report;
         rep.force_on_structure_n = [0.0; 3];
-        // Walls dropped by the fluid are not in its list: match by (axis, left).
-        let mut wi = 0;
-        for (g, w) in self.groups.iter().zip(&self.walls) {
-            if wi >= walls.len() || walls[wi].axis != w.axis || walls[wi].left != w.left {
-                continue;
-            }
-            let f = fluxes[wi];
-            wi += 1;
+        for ((g, w), &f) in self.groups.iter().zip(&self.walls).zip(fluxes) {
             let d = w.axis as usize;
             let dp = f.p_left - f.p_right;
             rep.max_pressure_jump_pa = rep.max_pressure_jump_pa.max(dp.abs());
@@ -423,7 +423,7 @@ mod tests {
         }
         let z: Vec<_> = all.iter().filter(|c| c.axis == 2).collect();
         assert_eq!(z.len(), 64, "each of the 8 x 8 z dual edges once");
-        let mut keys: Vec<_> = z.iter().map(|c| c.key).collect();
+        let mut keys: Vec<_> = z.iter().map(|c| c.face()).collect();
         keys.sort();
         keys.dedup();
         assert_eq!(keys.len(), 64);

@@ -68,7 +68,6 @@ pub fn body_cd(
     // Offset by a quarter cell from the centres.
     st.z.iter_mut().for_each(|z| *z += 0.25 * h);
     st.vz.iter_mut().for_each(|x| *x = v);
-    let np = st.len();
     // Uniform core 1.5 D across and from 0.5 D before to 1 D behind; stretched outside.
     let core_xy = ((1.5 * d) / h).round() as usize;
     let core_z = ((1.5 * d) / h).round() as usize;
@@ -114,26 +113,15 @@ pub fn body_cd(
         ..paradyn_fluid::Params::default()
     };
     let mut fl = Fluid::new(&fp, Ambient::still(RHO, 1e5), [0.0; 3]).unwrap();
-    let mut emb = Embedded::new(None);
-    let mut geom = NodeGeometry::new(np);
-    let mut loads = Loads::sized(np, 0);
+    let mut mem = Membrane::new(mesh, st, None);
     let mut t = 0.0;
     let (mut cd, mut samples) = (0.0, 0usize);
     let q = 0.5 * RHO * v * v;
     while t < t_end {
-        let (rep, er) = coupled_step(
-            &mut emb,
-            &mut fl,
-            &mesh.triangles,
-            &st,
-            &mut geom,
-            &mut loads,
-            [0.0, 0.0, v],
-            None,
-        );
+        let (rep, er) = mem.step(&mut fl, [0.0, 0.0, v], None);
         let dt = rep.dt_s;
         t += dt;
-        st.z.iter_mut().for_each(|z| *z += v * dt);
+        mem.translate([0.0, 0.0, v], dt);
         if std::env::var_os("DISC_TRACE").is_some()
             && (t / 0.02).floor() != ((t - dt) / 0.02).floor()
         {
@@ -229,23 +217,10 @@ fn duct(nz: usize, u_in: f64, law: Option<Law>) -> (f64, f64, f64) {
     st.x.iter_mut().for_each(|x| *x -= 0.5 * l);
     st.y.iter_mut().for_each(|y| *y -= 0.5 * l);
     st.z.iter_mut().for_each(|z| *z = 0.013);
-    let np = st.len();
-    let mut geom = NodeGeometry::new(np);
-    geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
-    let mut emb = Embedded::new(law);
-    let mut loads = Loads::sized(np, 0);
+    let mut mem = Membrane::new(&mesh, st, law);
     let mut t = 0.0;
     while t < 0.12 {
-        let (r, _) = coupled_step(
-            &mut emb,
-            &mut fl,
-            &mesh.triangles,
-            &st,
-            &mut geom,
-            &mut loads,
-            [0.0; 3],
-            None,
-        );
+        let (r, _) = mem.step(&mut fl, [0.0; 3], None);
         t += r.dt_s;
     }
     let g = fl.grid();
@@ -286,29 +261,62 @@ fn impermeable_membrane_does_not_leak() {
     assert!(dp > 0.0);
 }
 
-/// One coupled step with the embedded method: block from the current shape, step the fluid
-/// (stable step up to 1 ms, or `dt`) with the grid at `w`, read the walls' loads.
-#[allow(clippy::too_many_arguments)]
-fn coupled_step(
-    emb: &mut Embedded,
-    fl: &mut Fluid,
-    tris: &[[u32; 3]],
-    st: &State,
-    geom: &mut NodeGeometry,
-    loads: &mut Loads,
-    w: [f64; 3],
-    dt: Option<f64>,
-) -> (paradyn_fluid::StepReport, paradyn_coupling::EmbeddedReport) {
-    geom.update(tris, &st.x, &st.y, &st.z);
-    emb.block(fl, tris, &Points::from_state(st, geom), w);
-    let r = match dt {
-        Some(dt) => fl.step(dt, w),
-        None => fl.step_stable(w, 1e-3),
-    };
-    assert!(r.ok(), "{r:?}");
-    loads.clear();
-    let er = emb.loads(fl, tris, &Points::from_state(st, geom), loads);
-    (r, er)
+/// A membrane coupled by the embedded method: its mesh, state, node geometry and loads.
+struct Membrane<'m> {
+    mesh: &'m paradyn_canopy::Mesh,
+    st: State,
+    geom: NodeGeometry,
+    emb: Embedded,
+    loads: Loads,
+}
+
+impl<'m> Membrane<'m> {
+    fn new(mesh: &'m paradyn_canopy::Mesh, st: State, law: Option<Law>) -> Self {
+        let n = st.len();
+        Self {
+            mesh,
+            st,
+            geom: NodeGeometry::new(n),
+            emb: Embedded::new(law),
+            loads: Loads::sized(n, 0),
+        }
+    }
+
+    /// One coupled step: block from the current shape, step the fluid (stable step up to
+    /// 1 ms, or `dt`) with the grid at `w`, read the walls' loads.
+    fn step(
+        &mut self,
+        fl: &mut Fluid,
+        w: [f64; 3],
+        dt: Option<f64>,
+    ) -> (paradyn_fluid::StepReport, paradyn_coupling::EmbeddedReport) {
+        let (tris, st) = (&self.mesh.triangles, &self.st);
+        self.geom.update(tris, &st.x, &st.y, &st.z);
+        self.emb
+            .block(fl, tris, &Points::from_state(st, &self.geom), w);
+        let r = match dt {
+            Some(dt) => fl.step(dt, w),
+            None => fl.step_stable(w, 1e-3),
+        };
+        assert!(r.ok(), "{r:?}");
+        self.loads.clear();
+        let er = self.emb.loads(
+            fl,
+            tris,
+            &Points::from_state(st, &self.geom),
+            &mut self.loads,
+        );
+        (r, er)
+    }
+
+    /// Move every node by `v dt`.
+    fn translate(&mut self, v: [f64; 3], dt: f64) {
+        for i in 0..self.st.len() {
+            self.st.x[i] += v[0] * dt;
+            self.st.y[i] += v[1] * dt;
+            self.st.z[i] += v[2] * dt;
+        }
+    }
 }
 
 /// The nodes of `mesh` shifted by `c`, each moving at `v(x)` (x the shifted position).
@@ -383,11 +391,7 @@ fn closed_sphere_holds_its_air() {
         let _ = g;
     }
     let w = [3.0, -2.0, 5.0];
-    let mut st = moving(&mesh, c0, |_| w);
-    let np = st.len();
-    let mut geom = NodeGeometry::new(np);
-    let mut emb = Embedded::new(None);
-    let mut loads = Loads::sized(np, 0);
+    let mut mem = Membrane::new(&mesh, moving(&mesh, c0, |_| w), None);
     let mass = |fl: &Fluid| -> f64 {
         let g = fl.grid();
         inside
@@ -401,22 +405,9 @@ fn closed_sphere_holds_its_air() {
     let m0 = mass(&fl);
     let mut max_jump: f64 = 0.0;
     for _ in 0..150 {
-        let (r, er) = coupled_step(
-            &mut emb,
-            &mut fl,
-            &mesh.triangles,
-            &st,
-            &mut geom,
-            &mut loads,
-            w,
-            None,
-        );
+        let (r, er) = mem.step(&mut fl, w, None);
         max_jump = max_jump.max(er.max_pressure_jump_pa);
-        for i in 0..np {
-            st.x[i] += w[0] * r.dt_s;
-            st.y[i] += w[1] * r.dt_s;
-            st.z[i] += w[2] * r.dt_s;
-        }
+        mem.translate(w, r.dt_s);
     }
     let m1 = mass(&fl);
     eprintln!("sphere: mass inside {m0:.9} -> {m1:.9} kg, largest jump {max_jump:.0} Pa");
@@ -438,10 +429,8 @@ fn both_methods_conserve_momentum() {
         let mut fl = Fluid::new(&fp, Ambient::still(RHO, 1e5), [0.0; 3]).unwrap();
         let mesh = icosphere(0.2, 2);
         let v = [12.0, -4.0, 3.0];
-        let mut st = moving(&mesh, [0.0; 3], |_| v);
-        let np = st.len();
-        let mut geom = NodeGeometry::new(np);
-        let mut emb = Embedded::new(None);
+        let mut mem = Membrane::new(&mesh, moving(&mesh, [0.0; 3], |_| v), None);
+        let np = mem.st.len();
         let mut pen = Penalty::new(
             Params {
                 porosity: Porosity::Impermeable,
@@ -451,43 +440,32 @@ fn both_methods_conserve_momentum() {
             np,
         )
         .unwrap();
-        let mut loads = Loads::sized(np, 0);
         let p0 = fl.compute_diagnostics().momentum_kgmps;
         let mut impulse = [0.0; 3];
         // A fixed step: the penalty's forces go into the next fluid step.
         let dt = 0.5 * fl.stable_dt([0.0; 3]);
         for _ in 0..60 {
-            geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
             if method == "embedded" {
-                let (_, er) = coupled_step(
-                    &mut emb,
-                    &mut fl,
-                    &mesh.triangles,
-                    &st,
-                    &mut geom,
-                    &mut loads,
-                    [0.0; 3],
-                    Some(dt),
-                );
+                let (_, er) = mem.step(&mut fl, [0.0; 3], Some(dt));
                 for d in 0..3 {
                     impulse[d] += er.force_on_structure_n[d] * dt;
                 }
             } else {
                 let r = fl.step(dt, [0.0; 3]);
                 assert!(r.ok());
+                let Membrane {
+                    st, geom, loads, ..
+                } = &mut mem;
+                geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
                 loads.clear();
                 fl.sources_mut().clear();
                 // Applied in the next fluid step: counted then.
-                let cr = pen.couple(&mut fl, &Points::from_state(&st, &geom), dt, &mut loads);
+                let cr = pen.couple(&mut fl, &Points::from_state(st, geom), dt, loads);
                 for d in 0..3 {
                     impulse[d] += cr.force_on_structure_n[d] * dt;
                 }
             }
-            for i in 0..np {
-                st.x[i] += v[0] * dt;
-                st.y[i] += v[1] * dt;
-                st.z[i] += v[2] * dt;
-            }
+            mem.translate(v, dt);
         }
         if method == "penalty" {
             // The last deposit goes in with one more step.
@@ -526,33 +504,16 @@ fn sphere_disturbance(w: [f64; 3], vel: impl Fn([f64; 3]) -> [f64; 3], steps: us
     };
     let mut fl = Fluid::new(&fp, amb, [0.0; 3]).unwrap();
     let mesh = icosphere(0.3, 4);
-    let mut st = moving(&mesh, [0.0; 3], |x| {
+    let st = moving(&mesh, [0.0; 3], |x| {
         let v = vel(x);
         [w[0] + v[0], w[1] + v[1], w[2] + v[2]]
     });
-    let np = st.len();
-    let mut geom = NodeGeometry::new(np);
-    geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
-    let mut emb = Embedded::new(None);
-    let mut loads = Loads::sized(np, 0);
+    let mut mem = Membrane::new(&mesh, st, None);
     for _ in 0..steps {
         // The shape moves with the grid and is otherwise held (a rigid rotation moves nodes
         // along the surface): only the velocities matter for the wall fluxes.
-        let (r, _) = coupled_step(
-            &mut emb,
-            &mut fl,
-            &mesh.triangles,
-            &st,
-            &mut geom,
-            &mut loads,
-            w,
-            None,
-        );
-        for i in 0..np {
-            st.x[i] += w[0] * r.dt_s;
-            st.y[i] += w[1] * r.dt_s;
-            st.z[i] += w[2] * r.dt_s;
-        }
+        let (r, _) = mem.step(&mut fl, w, None);
+        mem.translate(w, r.dt_s);
     }
     let n = fl.grid().n_cells();
     (0..n)

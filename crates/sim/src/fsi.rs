@@ -1,5 +1,6 @@
 //! The coupled canopy-air system: the paper's integration loop (its Fig. 3) for the canopy
-//! FEM, the ALE fluid grid and the penalty coupling, with the confluence point O either
+//! FEM, the ALE fluid grid and the coupling (penalty or embedded, `fsi.coupling.method`),
+//! with the confluence point O either
 //! carried by a point-mass payload or moving at a prescribed velocity.
 //!
 //! # One coupled step
@@ -8,7 +9,8 @@
 //!    grid exactly;
 //! 2. coupling: node normals and areas from the current shape, penalty and porous forces at
 //!    every membrane node from the fluid sampled there; the opposite forces go into the
-//!    fluid's sources, applied in the next fluid step;
+//!    fluid's sources, applied in the next fluid step (embedded: the faces the membrane
+//!    crosses are blocked before step 1 and their wall pressures read after it);
 //! 3. canopy: `ceil(dt / dt_structure)` equal substeps under those forces and gravity, O
 //!    prescribed (position along `V_O`, velocity `V_O`); lines subcycled inside
 //!    ([`paradyn_canopy::fem`]);
