@@ -39,6 +39,10 @@ struct Common {
     /// without it a non-empty `--out` is refused.
     #[arg(long)]
     force: bool,
+    /// Pause at this simulated time (s): write a checkpoint and stop as Ctrl-C does (exit
+    /// 130); `paradyn resume DIR` continues. Resumable commands only (drop).
+    #[arg(long, value_name = "SECONDS")]
+    stop_after: Option<f64>,
 }
 
 #[derive(Subcommand)]
@@ -59,6 +63,20 @@ enum Command {
     Carp(Common),
     /// Monte Carlo landing dispersion (CEP, sigma ellipses).
     Dispersion(Common),
+    /// Continue an interrupted or paused run from its checkpoint, into the same outputs.
+    Resume {
+        /// The run directory (holding `config.toml` and `checkpoint.bin`).
+        dir: PathBuf,
+        /// No progress bar and no summary on the terminal.
+        #[arg(long)]
+        quiet: bool,
+        /// Worker threads (default: all cores; at most 4 per core).
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+        /// Pause again at this simulated time (s).
+        #[arg(long, value_name = "SECONDS")]
+        stop_after: Option<f64>,
+    },
     /// Summarise an MCAP record, or export one topic as CSV.
     Inspect {
         /// The `.mcap` file.
@@ -97,6 +115,12 @@ fn main() -> ExitCode {
             run_scenario::<paradyn_sim::planning_cmd::DispersionScenario>("dispersion", &c)
         }
         Command::Inspect { file, topic, csv } => inspect(&file, topic.as_deref(), csv),
+        Command::Resume {
+            dir,
+            quiet,
+            threads,
+            stop_after,
+        } => resume(&dir, quiet, threads, stop_after),
     };
     ExitCode::from(code)
 }
@@ -131,25 +155,50 @@ impl Progress for Bar {
 /// `--threads` may ask for at most this many worker threads per core.
 const MAX_THREADS_PER_CORE: usize = 4;
 
+/// Size the global thread pool from `--threads`; `Err(exit code)` on a bad count.
+fn set_threads(threads: Option<usize>) -> Result<(), u8> {
+    let Some(n) = threads else { return Ok(()) };
+    // More workers than cores only adds scheduling; 100000 threads hang the machine.
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    let limit = MAX_THREADS_PER_CORE * cores;
+    if n == 0 || n > limit {
+        eprintln!(
+            "error: --threads: must be within [1, {limit}] ({MAX_THREADS_PER_CORE} per core \
+             on this machine's {cores}), got {n}"
+        );
+        return Err(2);
+    }
+    if let Err(e) = rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build_global()
+    {
+        eprintln!("error: --threads: {e}");
+        return Err(2);
+    }
+    Ok(())
+}
+
+/// Check `--stop-after` for `command`; `Err(exit code)` when refused.
+fn check_stop_after(command: &str, stop_after: Option<f64>) -> Result<(), u8> {
+    let Some(t) = stop_after else { return Ok(()) };
+    if !paradyn_sim::checkpoint::RESUMABLE.contains(&command) {
+        eprintln!(
+            "error: --stop-after: `{command}` does not write checkpoints (resumable: {})",
+            paradyn_sim::checkpoint::RESUMABLE.join(", ")
+        );
+        return Err(2);
+    }
+    if !(t.is_finite() && t >= 0.0) {
+        eprintln!("error: --stop-after: must be a time >= 0 s, got {t}");
+        return Err(2);
+    }
+    Ok(())
+}
+
 fn run_scenario<S: Scenario>(command: &str, c: &Common) -> u8 {
-    if let Some(n) = c.threads {
-        // More workers than cores only adds scheduling; 100000 threads hang the machine.
-        let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
-        let limit = MAX_THREADS_PER_CORE * cores;
-        if n == 0 || n > limit {
-            eprintln!(
-                "error: --threads: must be within [1, {limit}] ({MAX_THREADS_PER_CORE} per core \
-                 on this machine's {cores}), got {n}"
-            );
-            return 2;
-        }
-        if let Err(e) = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global()
-        {
-            eprintln!("error: --threads: {e}");
-            return 2;
-        }
+    if let Err(code) = set_threads(c.threads).and_then(|()| check_stop_after(command, c.stop_after))
+    {
+        return code;
     }
     let src = ConfigSource {
         file: c.config.clone(),
@@ -171,23 +220,6 @@ fn run_scenario<S: Scenario>(command: &str, c: &Common) -> u8 {
             return 2;
         }
     };
-    let interrupt = Arc::new(AtomicBool::new(false));
-    {
-        let flag = interrupt.clone();
-        // A second Ctrl-C while finalising is ignored: outputs must be complete.
-        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
-    }
-    let show = !c.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let progress: Arc<dyn Progress> = if show {
-        Arc::new(Bar(Mutex::new(None)))
-    } else {
-        Arc::new(paradyn_sim::context::Silent)
-    };
-    let ctx = RunContext {
-        out_dir: out_dir.clone(),
-        interrupt,
-        progress: progress.clone(),
-    };
     if let Err(e) = std::fs::write(out_dir.join("config.toml"), &loaded.resolved_toml) {
         eprintln!(
             "error: cannot write {}: {e}",
@@ -195,11 +227,112 @@ fn run_scenario<S: Scenario>(command: &str, c: &Common) -> u8 {
         );
         return 1;
     }
-    let result = S::run(prepared, &loaded, &ctx);
+    execute::<S>(prepared, &loaded, &out_dir, c.quiet, c.stop_after, None)
+}
+
+/// `paradyn resume DIR`: lock the run directory, read and check its checkpoint against its
+/// `config.toml`, and continue the run's command from it.
+fn resume(dir: &Path, quiet: bool, threads: Option<usize>, stop_after: Option<f64>) -> u8 {
+    if let Err(code) = set_threads(threads) {
+        return code;
+    }
+    let config = dir.join("config.toml");
+    let text = match std::fs::read_to_string(&config) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!(
+                "error: {}: not a paradyn run directory ({}: {e})",
+                dir.display(),
+                config.display()
+            );
+            return 2;
+        }
+    };
+    let _lock = match lock_run_dir(dir) {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("error: {}: {e}", dir.display());
+            return 2;
+        }
+    };
+    let env = match paradyn_sim::checkpoint::read(dir, &text) {
+        Ok(env) => env,
+        Err(e) => return input_error(&e),
+    };
+    if let Err(code) = check_stop_after(&env.command, stop_after) {
+        return code;
+    }
+    match env.command.as_str() {
+        "drop" => resume_as::<paradyn_sim::drop::DropScenario>(dir, env, quiet, stop_after),
+        other => {
+            eprintln!("error: a checkpoint of `{other}`, which does not resume");
+            2
+        }
+    }
+}
+
+fn resume_as<S: Scenario>(
+    dir: &Path,
+    env: paradyn_sim::checkpoint::Envelope,
+    quiet: bool,
+    stop_after: Option<f64>,
+) -> u8 {
+    let src = ConfigSource {
+        file: Some(dir.join("config.toml")),
+        sets: Vec::new(),
+    };
+    let loaded = match config::load::<S::Config>(&src) {
+        Ok(l) => l,
+        Err(e) => return input_error(&e),
+    };
+    let prepared = match S::prepare(&loaded) {
+        Ok(p) => p,
+        Err(e) => return input_error(&e),
+    };
+    execute::<S>(
+        prepared,
+        &loaded,
+        dir,
+        quiet,
+        stop_after,
+        Some(Arc::new(env)),
+    )
+}
+
+/// Run a prepared scenario into `out_dir` (created and locked) with the SIGINT / SIGTERM /
+/// SIGHUP flag and a progress bar, print its summary and map the outcome to the exit code.
+fn execute<S: Scenario>(
+    prepared: S::Prepared,
+    loaded: &paradyn_sim::Loaded<S::Config>,
+    out_dir: &Path,
+    quiet: bool,
+    stop_after_s: Option<f64>,
+    resume: Option<Arc<paradyn_sim::checkpoint::Envelope>>,
+) -> u8 {
+    let interrupt = Arc::new(AtomicBool::new(false));
+    {
+        let flag = interrupt.clone();
+        // A second Ctrl-C while finalising is ignored: outputs must be complete.
+        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    }
+    let show = !quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let progress: Arc<dyn Progress> = if show {
+        Arc::new(Bar(Mutex::new(None)))
+    } else {
+        Arc::new(paradyn_sim::context::Silent)
+    };
+    let ctx = RunContext {
+        out_dir: out_dir.to_path_buf(),
+        interrupt,
+        progress: progress.clone(),
+        stop_after_s,
+        resume,
+    };
+    let result = S::run(prepared, loaded, &ctx);
     progress.finish();
     match result {
         Ok(summary) => {
-            if !c.quiet {
+            if !quiet {
                 println!("{}", S::describe(&summary));
                 println!("outputs: {}", out_dir.display());
             }
@@ -209,7 +342,10 @@ fn run_scenario<S: Scenario>(command: &str, c: &Common) -> u8 {
             match &e {
                 SimError::Input(ie) => eprintln!("error: {ie}"),
                 SimError::Interrupted => {
-                    eprintln!("interrupted: outputs finalised in {}", out_dir.display())
+                    eprintln!("interrupted: outputs finalised in {}", out_dir.display());
+                    if out_dir.join(paradyn_sim::checkpoint::FILE).is_file() {
+                        eprintln!("continue with: paradyn resume {}", out_dir.display());
+                    }
                 }
                 other => eprintln!("error: {other} (outputs in {})", out_dir.display()),
             }
@@ -261,6 +397,11 @@ fn open_out_dir(dir: &Path, force: bool) -> Result<OutLock, String> {
         }
     }
     paradyn_record::rundir::RunDir::create(dir).map_err(|e| e.to_string())?;
+    lock_run_dir(dir)
+}
+
+/// Take the lock of an existing run directory.
+fn lock_run_dir(dir: &Path) -> Result<OutLock, String> {
     let lock = dir.join(LOCK_FILE);
     match std::fs::OpenOptions::new()
         .write(true)

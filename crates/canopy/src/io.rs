@@ -13,7 +13,10 @@
 //!   keywords are skipped. The part id is the `pid`. Writer: the same subset, comma-separated
 //!   with shortest round-trip numbers (exact).
 //! - VTK `.vtu` (UnstructuredGrid, ASCII) writer: triangles (VTK type 5) and lines (type 3),
-//!   part id as cell data plus optional point vectors and cell scalars.
+//!   part id as cell data plus optional point vectors and cell scalars. Reader: one `Piece`,
+//!   ASCII `DataArray`s only (binary and appended data refused), triangles and lines (vertices
+//!   skipped, other cell types rejected), the part id from an integer `part` cell array (else
+//!   0); a small hand tokenizer, no XML crate (see [`read_vtu`]).
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
@@ -795,6 +798,608 @@ pub fn write_vtu(
     s
 }
 
+/// One event of [`XmlTokens`].
+#[derive(Debug)]
+enum XmlEvent<'a> {
+    /// A start tag `<name a="v" ...>` (`empty` for `<name .../>`) that begins on `line`.
+    Open {
+        name: &'a str,
+        attrs: Vec<(&'a str, &'a str)>,
+        empty: bool,
+        line: usize,
+    },
+    /// An end tag `</name>`.
+    Close { name: &'a str, line: usize },
+    /// One whitespace-separated word of character data.
+    Word { text: &'a str, line: usize },
+}
+
+/// A small hand-written tokenizer for the XML that VTK writes: start, end and empty tags with
+/// quoted attributes, character data split into words, and skipped comments, `<?...?>`
+/// declarations and `<!...>` doctypes. No entity decoding, namespaces or CDATA (refused).
+///
+/// Why not an XML crate: this crate depends only on `paradyn-core` and numeric crates (see the
+/// crate docs); the `.vtu` subset read here (attributes of `Piece`/`DataArray` and whitespace-
+/// separated numbers) needs no more than this; and the `source:line` errors need the line of
+/// every number, which a tokenizer that counts newlines as it goes gives for free.
+struct XmlTokens<'a> {
+    s: &'a str,
+    pos: usize,
+    /// 1-based line of `pos`.
+    line: usize,
+    src: &'a str,
+}
+
+impl<'a> XmlTokens<'a> {
+    fn new(s: &'a str, src: &'a str) -> Self {
+        Self {
+            s,
+            pos: 0,
+            line: 1,
+            src,
+        }
+    }
+
+    /// Move to byte `to`, counting the newlines passed.
+    fn advance(&mut self, to: usize) {
+        let b = &self.s.as_bytes()[self.pos..to];
+        self.line += b.iter().filter(|&&c| c == b'\n').count();
+        self.pos = to;
+    }
+
+    fn skip_ws(&mut self) {
+        let b = self.s.as_bytes();
+        let mut i = self.pos;
+        while i < b.len() && b[i].is_ascii_whitespace() {
+            i += 1;
+        }
+        self.advance(i);
+    }
+
+    /// Move past the next `end`; `Err` (at `line`, where the construct began) without one.
+    fn skip_past(&mut self, end: &str, what: &str, line: usize) -> Result<(), MeshError> {
+        match self.s[self.pos..].find(end) {
+            Some(i) => {
+                self.advance(self.pos + i + end.len());
+                Ok(())
+            }
+            None => Err(l_err(self.src, line, format!("unterminated {what}"))),
+        }
+    }
+
+    /// Bytes of an XML name from `pos`, returned without moving.
+    fn name_end(&self) -> usize {
+        let b = self.s.as_bytes();
+        let mut i = self.pos;
+        while i < b.len() && (b[i].is_ascii_alphanumeric() || b"_-:.".contains(&b[i])) {
+            i += 1;
+        }
+        i
+    }
+
+    /// The next event, `None` at the end of the text.
+    fn next_event(&mut self) -> Result<Option<XmlEvent<'a>>, MeshError> {
+        let b = self.s.as_bytes();
+        loop {
+            self.skip_ws();
+            if self.pos >= b.len() {
+                return Ok(None);
+            }
+            let line = self.line;
+            if b[self.pos] != b'<' {
+                let start = self.pos;
+                let mut i = start;
+                while i < b.len() && !b[i].is_ascii_whitespace() && b[i] != b'<' {
+                    i += 1;
+                }
+                self.pos = i; // no newline inside a word
+                return Ok(Some(XmlEvent::Word {
+                    text: &self.s[start..i],
+                    line,
+                }));
+            }
+            let rest = &self.s[self.pos..];
+            if rest.starts_with("<!--") {
+                self.skip_past("-->", "comment", line)?;
+            } else if rest.starts_with("<![CDATA[") {
+                return Err(l_err(self.src, line, "CDATA sections are not supported"));
+            } else if rest.starts_with("<?") {
+                self.skip_past("?>", "`<?` declaration", line)?;
+            } else if rest.starts_with("<!") {
+                self.skip_past(">", "`<!` declaration", line)?;
+            } else if rest.starts_with("</") {
+                self.advance(self.pos + 2);
+                let end = self.name_end();
+                let name = &self.s[self.pos..end];
+                self.advance(end);
+                self.skip_ws();
+                if name.is_empty() || b.get(self.pos) != Some(&b'>') {
+                    return Err(l_err(self.src, line, "malformed end tag"));
+                }
+                self.advance(self.pos + 1);
+                return Ok(Some(XmlEvent::Close { name, line }));
+            } else {
+                self.advance(self.pos + 1);
+                let end = self.name_end();
+                let name = &self.s[self.pos..end];
+                if name.is_empty() {
+                    return Err(l_err(self.src, line, "malformed tag (`<` without a name)"));
+                }
+                self.advance(end);
+                let mut attrs = Vec::new();
+                loop {
+                    self.skip_ws();
+                    match b.get(self.pos) {
+                        None => {
+                            return Err(l_err(self.src, line, format!("unterminated <{name}> tag")))
+                        }
+                        Some(b'>') => {
+                            self.advance(self.pos + 1);
+                            return Ok(Some(XmlEvent::Open {
+                                name,
+                                attrs,
+                                empty: false,
+                                line,
+                            }));
+                        }
+                        Some(b'/') if b.get(self.pos + 1) == Some(&b'>') => {
+                            self.advance(self.pos + 2);
+                            return Ok(Some(XmlEvent::Open {
+                                name,
+                                attrs,
+                                empty: true,
+                                line,
+                            }));
+                        }
+                        Some(_) => {
+                            let bad = |t: &Self| {
+                                l_err(t.src, t.line, format!("malformed attribute in <{name}>"))
+                            };
+                            let end = self.name_end();
+                            let key = &self.s[self.pos..end];
+                            if key.is_empty() {
+                                return Err(bad(self));
+                            }
+                            self.advance(end);
+                            self.skip_ws();
+                            if b.get(self.pos) != Some(&b'=') {
+                                return Err(bad(self));
+                            }
+                            self.advance(self.pos + 1);
+                            self.skip_ws();
+                            let q = match b.get(self.pos) {
+                                Some(&q) if q == b'"' || q == b'\'' => q as char,
+                                _ => return Err(bad(self)),
+                            };
+                            let open = self.pos + 1;
+                            let close =
+                                self.s[open..].find(q).map(|i| open + i).ok_or_else(|| {
+                                    l_err(
+                                        self.src,
+                                        self.line,
+                                        format!("unterminated attribute `{key}`"),
+                                    )
+                                })?;
+                            attrs.push((key, &self.s[open..close]));
+                            self.advance(close + 1);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The value of attribute `key`.
+fn attr<'a>(attrs: &[(&'a str, &'a str)], key: &str) -> Option<&'a str> {
+    attrs.iter().find(|(k, _)| *k == key).map(|(_, v)| *v)
+}
+
+/// A `DataArray` read by [`read_vtu`]: its tag's line, type, component count and words.
+struct VtuArray<'a> {
+    line: usize,
+    ty: &'a str,
+    components: Option<&'a str>,
+    words: Vec<(&'a str, usize)>,
+}
+
+/// Integer values of an array, each with its line.
+type IntWords = Vec<(i64, usize)>;
+
+/// VTK integer array types (connectivity, offsets, types and part ids may be any of them).
+const VTK_INT_TYPES: [&str; 8] = [
+    "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64",
+];
+
+/// Name of a VTK cell type (for messages).
+fn vtk_cell_name(ty: i64) -> &'static str {
+    match ty {
+        1 => "vertex",
+        2 => "poly-vertex",
+        3 => "line",
+        4 => "poly-line",
+        5 => "triangle",
+        6 => "triangle strip",
+        7 => "polygon",
+        8 => "pixel",
+        9 => "quad",
+        10 => "tetra",
+        11 => "voxel",
+        12 => "hexahedron",
+        13 => "wedge",
+        14 => "pyramid",
+        21 => "quadratic edge",
+        22 => "quadratic triangle",
+        23 => "quadratic quad",
+        24 => "quadratic tetra",
+        25 => "quadratic hexahedron",
+        42 => "polyhedron",
+        _ => "unknown",
+    }
+}
+
+/// Read a VTK XML UnstructuredGrid (`.vtu`) with one `Piece` and ASCII data arrays, such as
+/// [`write_vtu`] writes: `Points` (Float32 or Float64, 3 components), `Cells` (`connectivity`,
+/// `offsets`, `types`, any integer type), and optionally an integer `CellData` array named
+/// `part` (the part id per cell; 0 without it). Cells of VTK type 5 become triangles, type 3
+/// segments; vertices (type 1) are skipped; any other type is refused naming the type and the
+/// cell index. Other arrays (point data, other cell data, field data, VTK's information keys)
+/// are ignored. Node indices are the 0-based VTK point ids (as in messages).
+///
+/// `format="binary"` and `format="appended"` arrays are refused (write ASCII, or use a Gmsh
+/// `.msh` file). Errors carry the 1-based line of the offending number or tag, or of the
+/// `Piece` tag for a count that disagrees with its `NumberOfPoints`/`NumberOfCells`.
+pub fn read_vtu(text: &str, source: &str) -> Result<Mesh, MeshError> {
+    const POINTS: usize = 0;
+    const CONN: usize = 1;
+    const OFFSETS: usize = 2;
+    const TYPES: usize = 3;
+    const PART: usize = 4;
+    const WHAT: [&str; 5] = ["Points", "connectivity", "offsets", "types", "part"];
+    let err = |line: usize, reason: String| l_err(source, line, reason);
+    let mut x = XmlTokens::new(text, source);
+    let mut stack: Vec<(&str, usize)> = Vec::new();
+    let mut saw_root = false;
+    let mut appended = false;
+    let mut piece: Option<(usize, usize, usize)> = None;
+    let mut arrays: [Option<VtuArray>; 5] = Default::default();
+    // The array being read: slot and the stack depth of its DataArray element.
+    let mut cur: Option<(usize, VtuArray, usize)> = None;
+    while let Some(ev) = x.next_event()? {
+        match ev {
+            XmlEvent::Open {
+                name,
+                attrs,
+                empty,
+                line,
+            } => {
+                if !saw_root {
+                    if name != "VTKFile" {
+                        return Err(err(
+                            line,
+                            format!("expected <VTKFile>, got <{name}> (not a VTK XML file)"),
+                        ));
+                    }
+                    if let Some(t) = attr(&attrs, "type") {
+                        if t != "UnstructuredGrid" {
+                            return Err(err(
+                                line,
+                                format!(
+                                    "VTK file type `{t}` is not supported \
+                                     (UnstructuredGrid .vtu only)"
+                                ),
+                            ));
+                        }
+                    }
+                    saw_root = true;
+                }
+                let parent = stack.last().map(|s| s.0);
+                match name {
+                    "Piece" if parent == Some("UnstructuredGrid") => {
+                        if let Some((l0, _, _)) = piece {
+                            return Err(err(
+                                line,
+                                format!(
+                                    "a second Piece (the first is on line {l0}): only \
+                                     single-piece files are read"
+                                ),
+                            ));
+                        }
+                        let count = |k: &str| -> Result<usize, MeshError> {
+                            let v = attr(&attrs, k)
+                                .ok_or_else(|| err(line, format!("Piece lacks {k}")))?;
+                            v.trim()
+                                .parse()
+                                .map_err(|_| err(line, format!("bad {k} `{v}`")))
+                        };
+                        piece = Some((line, count("NumberOfPoints")?, count("NumberOfCells")?));
+                    }
+                    "DataArray" => {
+                        let array_name = attr(&attrs, "Name").unwrap_or("");
+                        match attr(&attrs, "format").unwrap_or("ascii") {
+                            "ascii" => {}
+                            f @ ("binary" | "appended") => {
+                                return Err(err(
+                                    line,
+                                    format!(
+                                        "DataArray `{array_name}` has format=\"{f}\": only ASCII \
+                                         arrays are read; write the .vtu with ASCII data (e.g. \
+                                         ParaView's Data Mode: Ascii) or use a Gmsh .msh file"
+                                    ),
+                                ))
+                            }
+                            f => return Err(err(line, format!("unknown DataArray format `{f}`"))),
+                        }
+                        let slot = match (parent, array_name) {
+                            (Some("Points"), _) => Some(POINTS),
+                            (Some("Cells"), "connectivity") => Some(CONN),
+                            (Some("Cells"), "offsets") => Some(OFFSETS),
+                            (Some("Cells"), "types") => Some(TYPES),
+                            (Some("CellData"), "part") => Some(PART),
+                            _ => None,
+                        };
+                        if let Some(k) = slot {
+                            if piece.is_none() {
+                                return Err(err(
+                                    line,
+                                    format!("{} array outside a Piece", WHAT[k]),
+                                ));
+                            }
+                            if let Some(a) = &arrays[k] {
+                                return Err(err(
+                                    line,
+                                    format!(
+                                        "a second {} array (the first is on line {})",
+                                        WHAT[k], a.line
+                                    ),
+                                ));
+                            }
+                            let a = VtuArray {
+                                line,
+                                ty: attr(&attrs, "type").unwrap_or(""),
+                                components: attr(&attrs, "NumberOfComponents"),
+                                words: Vec::new(),
+                            };
+                            if empty {
+                                arrays[k] = Some(a);
+                            } else {
+                                cur = Some((k, a, stack.len() + 1));
+                            }
+                        }
+                    }
+                    // Raw (possibly binary) data follows; the appended arrays were refused.
+                    "AppendedData" => {
+                        appended = true;
+                        break;
+                    }
+                    _ => {}
+                }
+                if !empty {
+                    stack.push((name, line));
+                }
+            }
+            XmlEvent::Close { name, line } => {
+                match stack.pop() {
+                    Some((open, _)) if open == name => {}
+                    Some((open, ol)) => {
+                        return Err(err(line, format!("</{name}> closes <{open}> of line {ol}")))
+                    }
+                    None => return Err(err(line, format!("</{name}> without a start tag"))),
+                }
+                if cur.as_ref().is_some_and(|c| c.2 == stack.len() + 1) {
+                    let (k, a, _) = cur.take().expect("checked");
+                    arrays[k] = Some(a);
+                }
+            }
+            XmlEvent::Word { text, line } => match &mut cur {
+                // Only the array's own text (not that of nested information keys).
+                Some((_, a, depth)) if *depth == stack.len() => a.words.push((text, line)),
+                _ => {}
+            },
+        }
+    }
+    if !saw_root {
+        return Err(err(0, "no <VTKFile> element (not a VTK XML file)".into()));
+    }
+    if let (Some((open, ol)), false) = (stack.last(), appended) {
+        return Err(err(
+            x.line,
+            format!("unexpected end of input: <{open}> of line {ol} is not closed"),
+        ));
+    }
+    let (pline, np, nc) = piece.ok_or_else(|| err(0, "no Piece in an UnstructuredGrid".into()))?;
+    let [points, conn, offsets, types, part_ids] = arrays;
+
+    // Points.
+    let pts = points.ok_or_else(|| err(pline, "the Piece has no Points array".into()))?;
+    if !matches!(pts.ty, "Float32" | "Float64") {
+        return Err(err(
+            pts.line,
+            format!("Points must be Float32 or Float64, not `{}`", pts.ty),
+        ));
+    }
+    if pts.components.map(str::trim) != Some("3") {
+        return Err(err(
+            pts.line,
+            format!(
+                "Points need NumberOfComponents=\"3\", not {}",
+                pts.components.map_or("none".into(), |c| format!("\"{c}\""))
+            ),
+        ));
+    }
+    let nw = pts.words.len();
+    if nw % 3 != 0 || nw / 3 != np {
+        return Err(err(
+            pline,
+            format!(
+                "NumberOfPoints=\"{np}\", but the Points array (line {}) holds {nw} numbers{}",
+                pts.line,
+                if nw % 3 == 0 {
+                    format!(" ({} points)", nw / 3)
+                } else {
+                    ", not a whole number of points".into()
+                }
+            ),
+        ));
+    }
+    let mut mesh = Mesh::default();
+    let mut index: HashMap<u64, u32> = HashMap::new();
+    for (i, c) in pts.words.chunks(3).enumerate() {
+        let mut p = [0.0; 3];
+        for (v, &(w, ln)) in p.iter_mut().zip(c) {
+            *v = w
+                .parse()
+                .map_err(|_| err(ln, format!("bad coordinate `{w}` of point {i}")))?;
+        }
+        add_node(source, &mut mesh, &mut index, i as u64, p, c[0].1)?;
+    }
+
+    // Integer arrays, checked against the Piece's cell count where they have one value a cell.
+    let ints = |a: Option<VtuArray>, k: usize| -> Result<Option<(usize, IntWords)>, MeshError> {
+        let Some(a) = a else {
+            return if nc == 0 || k == PART {
+                Ok(None)
+            } else {
+                Err(err(
+                    pline,
+                    format!("the Piece has no Cells `{}` array", WHAT[k]),
+                ))
+            };
+        };
+        if !VTK_INT_TYPES.contains(&a.ty) {
+            return Err(err(
+                a.line,
+                format!(
+                    "the `{}` array must have an integer type, not `{}`",
+                    WHAT[k], a.ty
+                ),
+            ));
+        }
+        if k != CONN && a.words.len() != nc {
+            return Err(err(
+                pline,
+                format!(
+                    "NumberOfCells=\"{nc}\", but the `{}` array (line {}) holds {} values",
+                    WHAT[k],
+                    a.line,
+                    a.words.len()
+                ),
+            ));
+        }
+        let what = if k == PART { "part id" } else { WHAT[k] };
+        let v = a
+            .words
+            .iter()
+            .map(|&(w, ln)| {
+                w.parse::<i64>()
+                    .map(|v| (v, ln))
+                    .map_err(|_| err(ln, format!("bad {what} `{w}`")))
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(Some((a.line, v)))
+    };
+    let conn = ints(conn, CONN)?.unwrap_or_default();
+    let offsets = ints(offsets, OFFSETS)?.unwrap_or_default().1;
+    let types = ints(types, TYPES)?.unwrap_or_default().1;
+    let parts = ints(part_ids, PART)?.map(|p| p.1);
+
+    // Cells.
+    let mut start = 0usize;
+    for k in 0..nc {
+        let (end, oln) = offsets[k];
+        if end < start as i64 || end > conn.1.len() as i64 {
+            return Err(err(
+                oln,
+                format!(
+                    "offset {end} of cell {k} is not between the previous offset {start} and the \
+                     {} connectivity values",
+                    conn.1.len()
+                ),
+            ));
+        }
+        let end = end as usize;
+        let (ty, tln) = types[k];
+        let want = match ty {
+            1 => 1,
+            3 => 2,
+            5 => 3,
+            _ => {
+                return Err(err(
+                    tln,
+                    format!(
+                        "cell {k} has unsupported VTK type {ty} ({}): only triangles (5) and \
+                         lines (3) are read, vertices (1) skipped",
+                        vtk_cell_name(ty)
+                    ),
+                ))
+            }
+        };
+        if end - start != want {
+            return Err(err(
+                oln,
+                format!(
+                    "cell {k} of VTK type {ty} ({}) has {} nodes, needs {want}",
+                    vtk_cell_name(ty),
+                    end - start
+                ),
+            ));
+        }
+        let mut v = [0u32; 3];
+        for (slot, &(i, ln)) in v.iter_mut().zip(&conn.1[start..end]) {
+            if i < 0 || i >= np as i64 {
+                return Err(err(
+                    ln,
+                    format!("cell {k} refers to point {i}, the mesh has {np} points (0-based)"),
+                ));
+            }
+            *slot = i as u32;
+        }
+        let pid = match &parts {
+            Some(p) => {
+                let (id, ln) = p[k];
+                u32::try_from(id).map_err(|_| err(ln, format!("bad part id `{id}` of cell {k}")))?
+            }
+            None => 0,
+        };
+        let ln = conn.1[start].1;
+        match ty {
+            5 => {
+                let t = [v[0], v[1], v[2]];
+                check_triangle(source, &mesh, t, t.map(u64::from), ln).map_err(|mut e| {
+                    e.reason.push_str(&format!(" (cell {k})"));
+                    e
+                })?;
+                mesh.triangles.push(t);
+                mesh.triangle_part.push(pid);
+            }
+            3 => {
+                if v[0] == v[1] {
+                    return Err(err(
+                        ln,
+                        format!("line cell {k} has both ends on point {}", v[0]),
+                    ));
+                }
+                mesh.segments.push([v[0], v[1]]);
+                mesh.segment_part.push(pid);
+            }
+            _ => {}
+        }
+        start = end;
+    }
+    if start != conn.1.len() {
+        return Err(err(
+            conn.0,
+            format!(
+                "the connectivity array holds {} values, the offsets end at {start}",
+                conn.1.len()
+            ),
+        ));
+    }
+    check_has_elements(source, &mesh)?;
+    mesh.check().map_err(|e| err(0, e))?;
+    Ok(mesh)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -976,5 +1581,268 @@ $Entities\n0 0 1 0\n3 0 0 0 1 1 0 1 5 0\n$EndEntities\n$Nodes\n1 3\n3 2 0 3\n\
         assert!(v.contains(&format!("NumberOfCells=\"{nc}\"")));
         assert_eq!(v.matches("<DataArray").count(), 6);
         assert!(v.trim_end().ends_with("</VTKFile>"));
+    }
+
+    /// 1-based line of the first line of `text` containing `needle`.
+    fn line_of(text: &str, needle: &str) -> usize {
+        text.lines().position(|l| l.contains(needle)).unwrap() + 1
+    }
+
+    /// A hand-written single-piece `.vtu` (Float32 points, Int32 cells, no part array).
+    fn vtu(np: usize, points: &str, nc: usize, conn: &str, offsets: &str, types: &str) -> String {
+        format!(
+            "<?xml version=\"1.0\"?>\n\
+<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n\
+  <UnstructuredGrid>\n\
+    <Piece NumberOfPoints=\"{np}\" NumberOfCells=\"{nc}\">\n\
+      <Points>\n\
+        <DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"ascii\">\n\
+{points}\n\
+        </DataArray>\n\
+      </Points>\n\
+      <Cells>\n\
+        <DataArray type=\"Int32\" Name=\"connectivity\" format=\"ascii\">\n\
+{conn}\n\
+        </DataArray>\n\
+        <DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\">\n\
+{offsets}\n\
+        </DataArray>\n\
+        <DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n\
+{types}\n\
+        </DataArray>\n\
+      </Cells>\n\
+    </Piece>\n\
+  </UnstructuredGrid>\n\
+</VTKFile>\n"
+        )
+    }
+
+    #[test]
+    fn vtu_round_trip_preserves_the_mesh() {
+        let m = small();
+        assert!(!m.segments.is_empty() && !m.triangles.is_empty());
+        let mut parts: Vec<u32> = m
+            .triangle_part
+            .iter()
+            .chain(&m.segment_part)
+            .copied()
+            .collect();
+        parts.dedup();
+        assert!(parts.len() > 2, "several parts");
+        let scal: Vec<f64> = (0..m.triangles.len() + m.segments.len())
+            .map(|i| i as f64 * 0.1)
+            .collect();
+        let text = write_vtu(
+            &m,
+            &m.nodes,
+            &[("velocity", &m.nodes)],
+            &[("stress", &scal)],
+        );
+        let back = read_vtu(&text, "t.vtu").unwrap();
+        // Exact: nodes bit for bit, triangles, segments and parts in order.
+        assert_eq!(back, m);
+    }
+
+    #[test]
+    fn vtu_paraview_style_file_is_read() {
+        // Float32 points with an information key inside the array, a vertex cell (skipped),
+        // an Int64 part array among other cell data, field data and a comment.
+        let t = "<?xml version=\"1.0\"?>\n\
+<!-- written by hand -->\n\
+<VTKFile type='UnstructuredGrid' version='1.0' byte_order='LittleEndian' header_type='UInt64'>\n\
+<UnstructuredGrid>\n\
+<FieldData><DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"ascii\">0.5</DataArray></FieldData>\n\
+<Piece NumberOfPoints=\"4\" NumberOfCells=\"4\">\n\
+<PointData><DataArray type=\"Float32\" Name=\"v\" format=\"ascii\">1 2 3 4</DataArray></PointData>\n\
+<CellData>\n\
+<DataArray type=\"Float32\" Name=\"p\" format=\"ascii\">9 9 9 9</DataArray>\n\
+<DataArray type=\"Int64\" Name=\"part\" format=\"ascii\" RangeMin=\"1\" RangeMax=\"7\">1 1 7 3</DataArray>\n\
+</CellData>\n\
+<Points>\n\
+<DataArray type=\"Float32\" Name=\"Points\" NumberOfComponents=\"3\" format=\"ascii\" RangeMin=\"0\" RangeMax=\"1.4\">\n\
+<InformationKey name=\"L2_NORM_RANGE\" location=\"vtkDataArray\" length=\"2\">\n\
+<Value index=\"0\">0</Value><Value index=\"1\">1.4</Value>\n\
+</InformationKey>\n\
+0 0 0 1 0 0\n\
+1 1 0 0 1 0\n\
+</DataArray>\n\
+</Points>\n\
+<Cells>\n\
+<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">0 1 2 0 2 3 3 0 1</DataArray>\n\
+<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">3 6 8 9</DataArray>\n\
+<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">5 5 3 1</DataArray>\n\
+</Cells>\n\
+</Piece>\n\
+</UnstructuredGrid>\n\
+</VTKFile>\n";
+        let m = read_vtu(t, "pv.vtu").unwrap();
+        assert_eq!(m.nodes.len(), 4);
+        assert_eq!(m.nodes.get(2), [1.0, 1.0, 0.0]);
+        assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+        assert_eq!(m.triangle_part, vec![1, 1]);
+        assert_eq!(m.segments, vec![[3, 0]]);
+        assert_eq!(m.segment_part, vec![7]);
+        // Without a part array every part id is 0.
+        let t = vtu(3, "0 0 0\n1 0 0\n0 1 0", 1, "0 1 2", "3", "5");
+        let m = read_vtu(&t, "p.vtu").unwrap();
+        assert_eq!(
+            (m.triangles.clone(), m.triangle_part),
+            (vec![[0, 1, 2]], vec![0])
+        );
+    }
+
+    #[test]
+    fn bad_vtu_files_name_the_line() {
+        let m = small();
+        let good = write_vtu(&m, &m.nodes, &[], &[]);
+        let lines: Vec<&str> = good.lines().collect();
+        let with_line = |at: usize, new: &str| {
+            let mut v: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
+            v[at - 1] = new.into();
+            v.join("\n")
+        };
+        let piece = line_of(&good, "<Piece");
+        let first_point = line_of(&good, "<Points>") + 2;
+        let first_cell = line_of(&good, "Name=\"connectivity\"") + 1;
+
+        // NumberOfPoints disagreeing with the points given: the Piece's line.
+        let n = m.nodes.len();
+        let t = good.replace(
+            &format!("NumberOfPoints=\"{n}\""),
+            &format!("NumberOfPoints=\"{}\"", n + 1),
+        );
+        let e = read_vtu(&t, "c.vtu").unwrap_err();
+        assert_eq!(e.line, piece, "{e}");
+        assert!(
+            e.reason.contains(&format!("NumberOfPoints=\"{}\"", n + 1))
+                && e.reason.contains(&format!("({n} points)")),
+            "{e}"
+        );
+
+        // A bad number: its own line.
+        let e = read_vtu(&with_line(first_point + 1, "1.0 abc 2.0"), "n.vtu").unwrap_err();
+        assert_eq!(e.line, first_point + 1, "{e}");
+        assert_eq!(e.reason, "bad coordinate `abc` of point 1");
+        assert!(e
+            .to_string()
+            .starts_with(&format!("n.vtu:{}:", first_point + 1)));
+
+        // A node index out of range: the connectivity line.
+        let e = read_vtu(&with_line(first_cell + 2, "0 1 99999"), "r.vtu").unwrap_err();
+        assert_eq!(e.line, first_cell + 2, "{e}");
+        assert!(e.reason.contains("cell 2 refers to point 99999"), "{e}");
+        let e = read_vtu(&with_line(first_cell, "0 -1 2"), "r.vtu").unwrap_err();
+        assert_eq!(e.line, first_cell, "{e}");
+
+        // A zero-area triangle (collinear points): its connectivity line.
+        let t = vtu(
+            4,
+            "0 0 0\n1 0 0\n2 0 0\n0 1 0",
+            2,
+            "0 1 3\n0 1 2",
+            "3\n6",
+            "5\n5",
+        );
+        let e = read_vtu(&t, "z.vtu").unwrap_err();
+        assert_eq!(e.line, line_of(&t, "Name=\"connectivity\"") + 2, "{e}");
+        assert_eq!(e.reason, "triangle on nodes 0 1 2 has zero area (cell 1)");
+
+        // A quad: refused naming the type and the cell, on its types line.
+        let t = vtu(
+            5,
+            "0 0 0\n1 0 0\n1 1 0\n0 1 0\n0.5 -1 0",
+            2,
+            "0 1 4\n0 1 2 3",
+            "3\n7",
+            "5\n9",
+        );
+        let e = read_vtu(&t, "q.vtu").unwrap_err();
+        assert_eq!(e.line, line_of(&t, "Name=\"types\"") + 2, "{e}");
+        assert!(
+            e.reason
+                .contains("cell 1 has unsupported VTK type 9 (quad)"),
+            "{e}"
+        );
+
+        // A binary array: refused on its tag's line, pointing at ASCII and Gmsh.
+        let t = good.replacen(
+            "Name=\"connectivity\" format=\"ascii\"",
+            "Name=\"connectivity\" format=\"binary\"",
+            1,
+        );
+        let e = read_vtu(&t, "b.vtu").unwrap_err();
+        assert_eq!(e.line, first_cell - 1, "{e}");
+        assert!(
+            e.reason.contains("format=\"binary\"")
+                && e.reason.contains("ASCII")
+                && e.reason.contains(".msh"),
+            "{e}"
+        );
+        let t = good.replacen("format=\"ascii\"", "format=\"appended\" offset=\"0\"", 1);
+        let e = read_vtu(&t, "a.vtu").unwrap_err();
+        assert_eq!(e.line, line_of(&good, "<Points>") + 1, "{e}");
+        assert!(e.reason.contains("format=\"appended\""), "{e}");
+
+        // An empty mesh: no elements, not on a line.
+        let t = vtu(0, "", 0, "", "", "");
+        let e = read_vtu(&t, "e.vtu").unwrap_err();
+        assert_eq!(
+            (e.line, e.reason.as_str()),
+            (0, "0 nodes and no elements (triangles or segments)")
+        );
+        // Vertices only: no elements either.
+        let t = vtu(1, "0 0 0", 1, "0", "1", "1");
+        assert!(read_vtu(&t, "v.vtu")
+            .unwrap_err()
+            .reason
+            .contains("no elements"));
+    }
+
+    #[test]
+    fn malformed_vtu_structure_is_refused() {
+        let ok = vtu(3, "0 0 0\n1 0 0\n0 1 0", 1, "0 1 2", "3", "5");
+        assert!(read_vtu(&ok, "ok.vtu").is_ok());
+        let err = |t: &str| read_vtu(t, "m.vtu").unwrap_err();
+        // Cell count disagreeing with NumberOfCells: the Piece's line.
+        let e = err(&ok.replace("NumberOfCells=\"1\"", "NumberOfCells=\"2\""));
+        assert_eq!(e.line, 4, "{e}");
+        assert!(e.reason.contains("`offsets` array"), "{e}");
+        // A triangle with four nodes.
+        let e = err(&ok.replace("0 1 2\n", "0 1 2 0\n").replace("\n3\n", "\n4\n"));
+        assert!(e.reason.contains("has 4 nodes, needs 3"), "{e}");
+        // Connectivity longer than the offsets say.
+        let e = err(&ok.replace("0 1 2\n", "0 1 2 1\n"));
+        assert!(e.reason.contains("offsets end at 3"), "{e}");
+        // Two components, a PolyData file, a second piece, an unclosed tag, not XML at all.
+        let e = err(&ok.replace("NumberOfComponents=\"3\"", "NumberOfComponents=\"2\""));
+        assert_eq!(e.line, 6, "{e}");
+        let e = err(&ok.replace("type=\"UnstructuredGrid\"", "type=\"PolyData\""));
+        assert!(e.reason.contains("PolyData"), "{e}");
+        let two = ok.replace(
+            "</Piece>",
+            "</Piece>\n<Piece NumberOfPoints=\"0\" NumberOfCells=\"0\"/>",
+        );
+        assert!(err(&two).reason.contains("second Piece"));
+        let e = err(&ok.replace("</Cells>", ""));
+        assert!(e.reason.contains("</Piece> closes <Cells>"), "{e}");
+        let e = err(&ok[..ok.find("</Points>").unwrap()]);
+        assert!(e.reason.contains("not closed"), "{e}");
+        let e = err("$MeshFormat\n4.1 0 8\n");
+        assert_eq!(e.line, 0, "{e}");
+        assert!(e.reason.contains("not a VTK XML file"), "{e}");
+        // A coordinate of 1e300 and a non-finite one, on their lines.
+        let e = err(&ok.replace("1 0 0\n", "1e300 0 0\n"));
+        assert_eq!(e.line, 8, "{e}");
+        assert!(e.reason.contains("beyond"), "{e}");
+        let e = err(&ok.replace("1 0 0\n", "nan 0 0\n"));
+        assert_eq!(e.line, 8, "{e}");
+        // A negative part id.
+        let t = ok.replace(
+            "</Cells>",
+            "</Cells>\n<CellData><DataArray type=\"Int32\" Name=\"part\" format=\"ascii\">\
+             -2</DataArray></CellData>",
+        );
+        let e = err(&t);
+        assert_eq!(e.reason, "bad part id `-2` of cell 0");
     }
 }

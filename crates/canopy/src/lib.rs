@@ -8,8 +8,9 @@
 //! - [`fem`]: the explicit structure ([`Structure`], [`State`], [`Workspace`], [`Loads`],
 //!   [`StepInput`] -> [`StepReport`]): CST fabric membranes with wrinkling, tension-only cables,
 //!   lumped masses, central differences, subcycled lines, deterministic rayon assembly;
-//! - [`io`]: Gmsh `.msh` 4.x and LS-DYNA keyword readers (`&str` in, `source:line` errors out),
-//!   Gmsh, LS-DYNA and VTK `.vtu` writers (return `String`).
+//! - [`body`]: closed rigid-body surfaces (the cylinder-and-cone payload, a box);
+//! - [`io`]: Gmsh `.msh` 4.x, LS-DYNA keyword and ASCII VTK `.vtu` readers (`&str` in,
+//!   `source:line` errors out), Gmsh, LS-DYNA and VTK `.vtu` writers (return `String`).
 //!
 //! A typical use: `CanopyParams::validate`, `CanopyMesh::generate`, `Structure::dgb`,
 //! `State::placed(&mesh.folded, ..)`, `Structure::start`, then per coupled step fill [`Loads`]
@@ -34,5 +35,7 @@ pub use fem::{
     Loads, PartMaterial, PartMaterials, SolverParams, State, StepInput, StepReport, Structure,
     Workspace,
 };
+pub mod body;
+pub use body::{box_body, payload_body};
 pub mod io;
-pub use io::{read_gmsh, read_lsdyna, write_gmsh, write_lsdyna, write_vtu, MeshError};
+pub use io::{read_gmsh, read_lsdyna, read_vtu, write_gmsh, write_lsdyna, write_vtu, MeshError};

@@ -61,6 +61,9 @@ pub struct Sample<'a> {
     pub state: &'a State,
     /// Diagnostics.
     pub diagnostics: &'a Diagnostics,
+    /// The integration at this sample, from which [`simulate_resumed`] continues the run
+    /// bit-identically (a checkpoint); `None` in the deployment phase.
+    pub resume: Option<&'a Integration>,
 }
 
 /// Why a run stopped.
@@ -395,21 +398,35 @@ fn simulate_released<L: LoadModel, F: FnMut(&Sample) -> Control>(
                 t: s.t,
                 state: s,
                 diagnostics: d,
+                resume: None,
             }) == Control::Continue
         },
     );
-    let mut out = match end {
-        DeploymentEnd::Handover(s) => simulate_from(model, settings, s, &mut observer),
-        DeploymentEnd::Landed(s) => Outcome::at(s, StopReason::Landed),
-        DeploymentEnd::Stopped(s, why) => Outcome::at(
-            s,
-            match why {
-                DeployStop::Observer => StopReason::Stopped,
-                DeployStop::MaxTime => StopReason::MaxTime,
-                DeployStop::NonFinite => StopReason::NonFinite { t_s: s.t },
-            },
+    match end {
+        DeploymentEnd::Handover(s) => {
+            let mut run = Integration::start(model, settings, s);
+            run.deployment = Some(report);
+            run.fresh = true;
+            simulate_resumable(model, settings, run, &mut observer)
+        }
+        DeploymentEnd::Landed(s) => with_deployment(Outcome::at(s, StopReason::Landed), report),
+        DeploymentEnd::Stopped(s, why) => with_deployment(
+            Outcome::at(
+                s,
+                match why {
+                    DeployStop::Observer => StopReason::Stopped,
+                    DeployStop::MaxTime => StopReason::MaxTime,
+                    DeployStop::NonFinite => StopReason::NonFinite { t_s: s.t },
+                },
+            ),
+            report,
         ),
-    };
+    }
+}
+
+/// The outcome with the deployment phase's report merged in (its snatch force counts for the
+/// largest line force).
+fn with_deployment(mut out: Outcome, report: DeploymentReport) -> Outcome {
     if report.snatch_force_n > out.max_line_force_n {
         out.max_line_force_n = report.snatch_force_n;
         out.max_line_force_time_s = report.snatch_time_s;
@@ -421,6 +438,174 @@ fn simulate_released<L: LoadModel, F: FnMut(&Sample) -> Control>(
     out
 }
 
+/// Length of the descent-history ring (samples of `(t, z_O)` every 0.25 m of drop).
+const HIST: usize = 8192;
+
+/// The 9DOF integration between two steps: everything the loop of [`simulate_from`] carries,
+/// so that a run continued from a copy taken at a sample ([`Sample::resume`]) is
+/// bit-identical to one that never stopped (checkpoints, `paradyn resume`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Integration {
+    /// The state.
+    pub state: State,
+    /// Step size for the next step, s.
+    h: f64,
+    /// Right-hand side at the state, when `k1_valid` (the FSAL stage of dopri5).
+    k1: Vec<f64>,
+    k1_valid: bool,
+    /// Index of the next output sample.
+    n_sample: u64,
+    /// The outcome so far (counters, largest line force, line stretch).
+    #[serde(with = "outcome_in_progress")]
+    out: Outcome,
+    /// Descent history ring, its fill and head, and z_O at its last entry.
+    hist: Vec<(f64, f64)>,
+    hist_len: usize,
+    hist_head: usize,
+    last_z: f64,
+    /// Right-hand-side evaluations so far.
+    evals: u64,
+    /// Time of the last state handed to the observer, s.
+    last_reported: f64,
+    /// The deployment phase's report, merged into the outcome at the end.
+    deployment: Option<DeploymentReport>,
+    /// Not yet started: the initial state is still to be checked and reported.
+    fresh: bool,
+}
+
+impl Integration {
+    /// A run from `initial` (renormalised), not yet started.
+    fn start<L: LoadModel>(model: &Model<L>, settings: &RunSettings, initial: State) -> Self {
+        let _ = model;
+        let mut s = initial;
+        s.renormalize();
+        let ip = settings.integrator;
+        let mut run = Self {
+            state: s,
+            h: match ip.method {
+                IntegratorMethod::Rk4 => ip.dt_s,
+                IntegratorMethod::Dopri5 => ip.dt_initial_s,
+            },
+            k1: vec![0.0; N],
+            k1_valid: false,
+            n_sample: 0,
+            out: Outcome {
+                reason: StopReason::MaxTime,
+                landed: false,
+                landing_time_s: None,
+                landing_position_m: None,
+                steps: 0,
+                rejected_steps: 0,
+                rhs_evaluations: 0,
+                max_line_force_n: 0.0,
+                max_line_force_time_s: 0.0,
+                line_stretch_time_s: s.line_stretch_time_s,
+                steady_descent_velocity_mps: None,
+                final_state: s,
+                deployment: None,
+            },
+            hist: vec![(0.0, 0.0); HIST],
+            hist_len: 0,
+            hist_head: 0,
+            last_z: s.y[2],
+            evals: 0,
+            last_reported: f64::NAN,
+            deployment: None,
+            fresh: true,
+        };
+        run.push_hist();
+        run
+    }
+
+    /// Record `(t, z_O)` of the state in the descent history.
+    fn push_hist(&mut self) {
+        self.hist[self.hist_head] = (self.state.t, self.state.y[2]);
+        self.hist_head = (self.hist_head + 1) % HIST;
+        self.hist_len = (self.hist_len + 1).min(HIST);
+        self.last_z = self.state.y[2];
+    }
+
+    /// Hand the state to the observer; `resumable`: the loop goes on from here (a sample, not
+    /// the final state), so the observer may take a checkpoint.
+    fn report<L: LoadModel, F: FnMut(&Sample) -> Control>(
+        &mut self,
+        model: &Model<L>,
+        observer: &mut F,
+        resumable: bool,
+    ) -> Control {
+        self.last_reported = self.state.t;
+        let d = model.diagnostics(&self.state);
+        observer(&Sample {
+            t: self.state.t,
+            state: &self.state,
+            diagnostics: &d,
+            resume: resumable.then_some(&*self),
+        })
+    }
+}
+
+/// The serde form of an [`Outcome`] inside a running [`Integration`]: without the stop reason
+/// (always `MaxTime`, the initial value, while the loop runs), whose internally tagged form
+/// the non-self-describing bincode of checkpoints cannot read.
+mod outcome_in_progress {
+    use super::{DeploymentReport, Outcome, State, StopReason};
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    #[derive(Serialize, Deserialize)]
+    struct Counters {
+        landed: bool,
+        landing_time_s: Option<f64>,
+        landing_position_m: Option<[f64; 2]>,
+        steps: u64,
+        rejected_steps: u64,
+        rhs_evaluations: u64,
+        max_line_force_n: f64,
+        max_line_force_time_s: f64,
+        line_stretch_time_s: Option<f64>,
+        steady_descent_velocity_mps: Option<f64>,
+        final_state: State,
+        deployment: Option<DeploymentReport>,
+    }
+
+    pub fn serialize<S: Serializer>(o: &Outcome, s: S) -> Result<S::Ok, S::Error> {
+        debug_assert_eq!(o.reason, StopReason::MaxTime);
+        Counters {
+            landed: o.landed,
+            landing_time_s: o.landing_time_s,
+            landing_position_m: o.landing_position_m,
+            steps: o.steps,
+            rejected_steps: o.rejected_steps,
+            rhs_evaluations: o.rhs_evaluations,
+            max_line_force_n: o.max_line_force_n,
+            max_line_force_time_s: o.max_line_force_time_s,
+            line_stretch_time_s: o.line_stretch_time_s,
+            steady_descent_velocity_mps: o.steady_descent_velocity_mps,
+            final_state: o.final_state,
+            deployment: o.deployment,
+        }
+        .serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Outcome, D::Error> {
+        let c = Counters::deserialize(d)?;
+        Ok(Outcome {
+            reason: StopReason::MaxTime,
+            landed: c.landed,
+            landing_time_s: c.landing_time_s,
+            landing_position_m: c.landing_position_m,
+            steps: c.steps,
+            rejected_steps: c.rejected_steps,
+            rhs_evaluations: c.rhs_evaluations,
+            max_line_force_n: c.max_line_force_n,
+            max_line_force_time_s: c.max_line_force_time_s,
+            line_stretch_time_s: c.line_stretch_time_s,
+            steady_descent_velocity_mps: c.steady_descent_velocity_mps,
+            final_state: c.final_state,
+            deployment: c.deployment,
+        })
+    }
+}
+
 /// [`simulate`] from a given state and settings.
 pub fn simulate_from<L: LoadModel, F: FnMut(&Sample) -> Control>(
     model: &Model<L>,
@@ -428,85 +613,71 @@ pub fn simulate_from<L: LoadModel, F: FnMut(&Sample) -> Control>(
     initial: State,
     mut observer: F,
 ) -> Outcome {
+    let run = Integration::start(model, settings, initial);
+    simulate_resumable(model, settings, run, &mut observer)
+}
+
+/// Continue a run from an [`Integration`] taken at a sample ([`Sample::resume`]) with the same
+/// model and settings: the observer sees the samples after it, and the outcome is the one the
+/// uninterrupted run would have had.
+pub fn simulate_resumed<L: LoadModel, F: FnMut(&Sample) -> Control>(
+    model: &Model<L>,
+    settings: &RunSettings,
+    run: Integration,
+    mut observer: F,
+) -> Outcome {
+    simulate_resumable(model, settings, run, &mut observer)
+}
+
+/// The 9DOF loop on `run` (see [`simulate_from`]).
+fn simulate_resumable<L: LoadModel, F: FnMut(&Sample) -> Control>(
+    model: &Model<L>,
+    settings: &RunSettings,
+    mut run: Integration,
+    observer: &mut F,
+) -> Outcome {
     let ip = settings.integrator;
-    let mut st = Stepper { model, evals: 0 };
-    let mut s = initial;
-    s.renormalize();
+    let mut st = Stepper {
+        model,
+        evals: run.evals,
+    };
     let t_end = settings.max_time_s;
     let sdt = settings.sample_dt_s;
-    let mut n_sample: u64 = 0;
-    let mut out = Outcome {
-        reason: StopReason::MaxTime,
-        landed: false,
-        landing_time_s: None,
-        landing_position_m: None,
-        steps: 0,
-        rejected_steps: 0,
-        rhs_evaluations: 0,
-        max_line_force_n: 0.0,
-        max_line_force_time_s: 0.0,
-        line_stretch_time_s: s.line_stretch_time_s,
-        steady_descent_velocity_mps: None,
-        final_state: s,
-        deployment: None,
-    };
-    // Descent history: (t, z_O) whenever O has dropped another 0.25 m; preallocated ring.
-    const HIST: usize = 8192;
-    let mut hist = vec![(0.0f64, 0.0f64); HIST];
-    let mut hist_len = 0usize;
-    let mut hist_head = 0usize;
-    let mut push_hist = |t: f64, z: f64, len: &mut usize, head: &mut usize| {
-        hist[*head] = (t, z);
-        *head = (*head + 1) % HIST;
-        *len = (*len + 1).min(HIST);
-    };
-    push_hist(s.t, s.y[2], &mut hist_len, &mut hist_head);
-    let mut last_z = s.y[2];
-
-    let last_reported = std::cell::Cell::new(f64::NAN);
-    let report = |s: &State, observer: &mut F| -> Control {
-        last_reported.set(s.t);
-        let d = model.diagnostics(s);
-        observer(&Sample {
-            t: s.t,
-            state: s,
-            diagnostics: &d,
-        })
-    };
-    if !s.is_finite() {
-        out.reason = StopReason::NonFinite { t_s: s.t };
-        return out;
-    }
-    if report(&s, &mut observer) == Control::Stop {
-        out.reason = StopReason::Stopped;
-        return out;
-    }
-    n_sample += 1;
-    // Samples stay on the grid of multiples of sample_dt when the run starts late (after a
-    // deployment phase or a coupled opening).
-    n_sample = n_sample.max((s.t / sdt * (1.0 + 1e-12)).floor() as u64 + 1);
-
-    let mut h = match ip.method {
-        IntegratorMethod::Rk4 => ip.dt_s,
-        IntegratorMethod::Dopri5 => ip.dt_initial_s,
-    };
-    let mut k1 = [0.0; N];
-    let mut k1_valid = false;
     let ls_speed = model.line_stretch_speed;
+    let mut k1 = [0.0; N];
+    k1.copy_from_slice(&run.k1);
+    if run.fresh {
+        run.fresh = false;
+        if !run.state.is_finite() {
+            run.out.reason = StopReason::NonFinite { t_s: run.state.t };
+            return finish(run, st.evals);
+        }
+        // Samples stay on the grid of multiples of sample_dt when the run starts late (after
+        // a deployment phase or a coupled opening); the first is the initial state.
+        run.n_sample = 1u64.max((run.state.t / sdt * (1.0 + 1e-12)).floor() as u64 + 1);
+        run.k1_valid = false;
+        if run.report(model, observer, true) == Control::Stop {
+            run.out.reason = StopReason::Stopped;
+            return finish(run, st.evals);
+        }
+    }
     loop {
+        let s = run.state;
+        let out = &mut run.out;
         if s.t >= t_end - 1e-12 {
             out.reason = StopReason::MaxTime;
             break;
         }
-        if !k1_valid {
+        if !run.k1_valid {
             let f = st.f(s.t, &s.y, s.line_stretch_time_s, &mut k1);
             if f > out.max_line_force_n {
                 out.max_line_force_n = f;
                 out.max_line_force_time_s = s.t;
             }
         }
-        k1_valid = false;
+        run.k1_valid = false;
         // End of this step: clipped to the next sample, breakpoints and max time.
+        let h = run.h;
         let tol = 1e-9 * h.max(1e-6);
         let mut te = s.t + h;
         let mut clipped = false;
@@ -516,7 +687,7 @@ pub fn simulate_from<L: LoadModel, F: FnMut(&Sample) -> Control>(
                 *clipped = true;
             }
         };
-        clip(n_sample as f64 * sdt, &mut te, &mut clipped);
+        clip(run.n_sample as f64 * sdt, &mut te, &mut clipped);
         clip(t_end, &mut te, &mut clipped);
         match s.line_stretch_time_s {
             Some(tls) => clip(tls + model.fill_time(), &mut te, &mut clipped),
@@ -539,20 +710,21 @@ pub fn simulate_from<L: LoadModel, F: FnMut(&Sample) -> Control>(
                 };
                 if err > 1.0 {
                     out.rejected_steps += 1;
-                    h = hh * fac.min(0.9);
-                    k1_valid = true; // k1 still holds f(t, y)
-                    if h < 1e-12 || !err.is_finite() && h < 1e-9 {
+                    run.h = hh * fac.min(0.9);
+                    run.k1_valid = true; // k1 still holds f(t, y)
+                    if run.h < 1e-12 || !err.is_finite() && run.h < 1e-9 {
                         out.reason = StopReason::NonFinite { t_s: s.t };
                         break;
                     }
                     continue;
                 }
-                h = if clipped {
+                let mut h = if clipped {
                     h.max(hh)
                 } else {
                     (hh * fac).min(ip.dt_max_s)
                 };
                 h = h.min(ip.dt_max_s);
+                run.h = h;
                 let mut y5 = y5;
                 renormalize(&mut y5);
                 (y5, Some((k7, force7)))
@@ -609,9 +781,10 @@ pub fn simulate_from<L: LoadModel, F: FnMut(&Sample) -> Control>(
         if t_new > s.t {
             out.steps += 1;
         }
-        let at_sample = (t_new - n_sample as f64 * sdt).abs() <= tol;
+        let at_sample = (t_new - run.n_sample as f64 * sdt).abs() <= tol;
+        let mut s = s;
         s.t = if at_sample {
-            n_sample as f64 * sdt
+            run.n_sample as f64 * sdt
         } else {
             t_new
         };
@@ -623,7 +796,7 @@ pub fn simulate_from<L: LoadModel, F: FnMut(&Sample) -> Control>(
         if let Some((k7, force7)) = next_k1 {
             if !rhs_changed && !landed && t_new == te {
                 k1 = k7;
-                k1_valid = true;
+                run.k1_valid = true;
                 if force7 > out.max_line_force_n {
                     out.max_line_force_n = force7;
                     out.max_line_force_time_s = t_new;
@@ -631,36 +804,47 @@ pub fn simulate_from<L: LoadModel, F: FnMut(&Sample) -> Control>(
                 // The FSAL stage is at the unnormalised y5; the difference is roundoff.
             }
         }
-        if s.y[2] <= last_z - 0.25 || landed {
-            push_hist(s.t, s.y[2], &mut hist_len, &mut hist_head);
-            last_z = s.y[2];
+        run.state = s;
+        if s.y[2] <= run.last_z - 0.25 || landed {
+            run.push_hist();
         }
         if landed {
+            let out = &mut run.out;
             out.landed = true;
             out.reason = StopReason::Landed;
             out.landing_time_s = Some(s.t);
             out.landing_position_m = Some([s.y[0], s.y[1]]);
-            let _ = report(&s, &mut observer);
+            let _ = run.report(model, observer, false);
             break;
         }
         if at_sample {
-            n_sample += 1;
-            if report(&s, &mut observer) == Control::Stop {
-                out.reason = StopReason::Stopped;
+            run.n_sample += 1;
+            run.k1.copy_from_slice(&k1);
+            run.evals = st.evals;
+            if run.report(model, observer, true) == Control::Stop {
+                run.out.reason = StopReason::Stopped;
                 break;
             }
         }
     }
     // The observer always sees the final state (max time off the sample grid, non-finite).
-    if s.t != last_reported.get() && s.is_finite() && out.reason != StopReason::Stopped {
-        let _ = report(&s, &mut observer);
+    let s = run.state;
+    if s.t != run.last_reported && s.is_finite() && run.out.reason != StopReason::Stopped {
+        let _ = run.report(model, observer, false);
     }
+    finish(run, st.evals)
+}
+
+/// The outcome of a finished loop: the steady descent from the history, the counters, the
+/// deployment phase merged in.
+fn finish(run: Integration, evals: u64) -> Outcome {
+    let mut out = run.out;
     // Steady descent: 50 m over the time O took to drop its last 50 m.
-    if out.landed && hist_len >= 2 {
-        let idx = |k: usize| hist[(hist_head + HIST - 1 - k) % HIST]; // k = 0 newest
+    if out.landed && run.hist_len >= 2 {
+        let idx = |k: usize| run.hist[(run.hist_head + HIST - 1 - k) % HIST]; // k = 0 newest
         let (t_l, z_l) = idx(0);
         let z_top = z_l + STEADY_DESCENT_WINDOW_M;
-        for k in 1..hist_len {
+        for k in 1..run.hist_len {
             let (t1, z1) = idx(k);
             if z1 >= z_top {
                 let (t0, z0) = idx(k - 1);
@@ -677,9 +861,12 @@ pub fn simulate_from<L: LoadModel, F: FnMut(&Sample) -> Control>(
             }
         }
     }
-    out.rhs_evaluations = st.evals;
-    out.final_state = s;
-    out
+    out.rhs_evaluations = evals;
+    out.final_state = run.state;
+    match run.deployment {
+        Some(r) => with_deployment(out, r),
+        None => out,
+    }
 }
 
 /// Report of one [`step`].

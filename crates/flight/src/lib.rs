@@ -19,8 +19,8 @@ pub mod wind;
 
 pub use deploy::DeploymentReport;
 pub use integrate::{
-    simulate, simulate_from, simulate_with, step, Control, Outcome, RunSettings, Sample,
-    StepReport, StopReason,
+    simulate, simulate_from, simulate_resumed, simulate_with, step, Control, Integration, Outcome,
+    RunSettings, Sample, StepReport, StopReason,
 };
 pub use loads::{AeroInput, BodyLoads, LoadModel, NoLoads, TableLoads};
 pub use model::{AirDensity, Diagnostics, Model, State};

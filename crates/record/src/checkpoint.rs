@@ -82,6 +82,11 @@ pub fn decode_checkpoint<T: DeserializeOwned>(bytes: &[u8], origin: &Path) -> Re
     Ok(value)
 }
 
+/// CRC-32 (IEEE) of `bytes`, e.g. of the config a checkpoint belongs to.
+pub fn crc32(bytes: &[u8]) -> u32 {
+    crc32fast::hash(bytes)
+}
+
 /// Writes `value` to `path` atomically (temporary file in the same directory, then rename).
 pub fn write_checkpoint<T: Serialize + ?Sized>(path: impl AsRef<Path>, value: &T) -> Result<()> {
     let bytes = encode_checkpoint(value)?;

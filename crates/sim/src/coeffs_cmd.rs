@@ -26,7 +26,7 @@
 //! over-predicts the drag (docs/fsi.md).
 
 use paradyn_canopy::CanopyMesh;
-use paradyn_core::error::check;
+use paradyn_core::error::check::{self, num};
 use paradyn_core::InputError;
 use paradyn_record::csv::CsvWriter;
 use paradyn_record::mcap::foxglove::LogLevel;
@@ -41,6 +41,7 @@ fn coupling_method(cfg: &Config) -> paradyn_coupling::Method {
 }
 use serde_json::json;
 
+use crate::coeffs_body::{payload_rows, Body, BodyParams, BodyTunnel};
 use crate::fsi::{FsiSystem, PayloadMode};
 use crate::fsi_out::{FsiRecorder, FsiRow};
 use crate::setup::{read_flight_inputs, Config, FlightInputs};
@@ -84,6 +85,11 @@ pub struct CoeffsParams {
     /// fluid's and the coupling's part of the drag from the fabric's deformation. Default
     /// false (the flexible canopy).
     pub rigid: bool,
+    /// A rigid body instead of the canopy (`{ mesh = "FILE", reference_area_m2 = A,
+    /// reference_length_m = L }`): the same procedure on the mesh's triangles, held rigid,
+    /// the moment about the mesh origin; writes `payload-coefficients.csv`
+    /// ([`crate::coeffs_body`]). Default none (the canopy).
+    pub body: Option<BodyParams>,
 }
 
 impl Default for CoeffsParams {
@@ -100,6 +106,7 @@ impl Default for CoeffsParams {
             dt_max_s: 1e-3,
             mach: None,
             rigid: false,
+            body: None,
         }
     }
 }
@@ -150,6 +157,9 @@ impl CoeffsParams {
         if let Some(m) = self.mach {
             check::in_range("mach", m, 1e-3, 0.6).map_err(w)?;
         }
+        if let Some(b) = &self.body {
+            b.validate()?;
+        }
         if !(2..=1000).contains(&self.batches) {
             return Err(InputError::new(
                 "coeffs.batches",
@@ -166,7 +176,80 @@ pub struct CoeffsScenario;
 /// What `prepare` read and checked.
 pub struct CoeffsRun {
     inputs: FlightInputs,
-    mesh: CanopyMesh,
+    model: Model,
+}
+
+/// What is in the tunnel.
+pub enum Model {
+    /// The canopy from the `canopy` and `lines` sections.
+    Canopy(Box<CanopyMesh>),
+    /// A rigid body from `coeffs.body`.
+    Body(Box<Body>),
+}
+
+/// One angle's tunnel: the canopy's coupled system or a rigid body.
+enum Tunnel {
+    Canopy { sys: Box<FsiSystem>, alpha_deg: f64 },
+    Body(Box<BodyTunnel>),
+}
+
+impl Tunnel {
+    fn fluid(&self) -> &paradyn_fluid::Fluid {
+        match self {
+            Tunnel::Canopy { sys, .. } => &sys.fluid,
+            Tunnel::Body(b) => &b.fluid,
+        }
+    }
+
+    fn time_s(&self) -> f64 {
+        self.fluid().state().t_s
+    }
+
+    /// One coupled step: the row (coefficients on the references `s`, `l`) or the fault.
+    fn step(&mut self, dt_max: f64, s: f64, l: f64) -> Result<FsiRow, String> {
+        match self {
+            Tunnel::Canopy { sys, alpha_deg } => {
+                let r = sys.step(dt_max);
+                match r.fault {
+                    Some(f) => Err(format!(
+                        "{f} at t = {:.6} s (fluid cell {:?}, structure node {:?})",
+                        r.t_s, r.fluid_problem, r.structure_node
+                    )),
+                    None => Ok(FsiRow::of(sys, &r, *alpha_deg, s, l)),
+                }
+            }
+            Tunnel::Body(b) => b.step(dt_max),
+        }
+    }
+
+    /// The end-of-run snapshots the `fsi` section asks for.
+    fn snapshots(
+        &self,
+        cfg: &Config,
+        ctx: &RunContext,
+        rec: &mut FsiRecorder,
+        k: usize,
+    ) -> Result<(), SimError> {
+        if cfg.fsi.canopy_snapshots > 0 {
+            match self {
+                Tunnel::Canopy { sys, .. } => rec.canopy_snapshot(ctx, sys)?,
+                Tunnel::Body(b) => {
+                    std::fs::create_dir_all(ctx.path("vtk"))
+                        .and_then(|_| {
+                            std::fs::write(
+                                ctx.path("vtk").join(format!("body_{k:04}.vtu")),
+                                b.surface_vtu(),
+                            )
+                        })
+                        .map_err(|e| SimError::Output(e.to_string()))?;
+                }
+            }
+        }
+        if cfg.fsi.fluid_snapshots > 0 {
+            rec.fluid_snapshot(ctx, self.fluid())?;
+        }
+        Ok(())
+    }
 }
 
 /// Averages of one angle's run.
@@ -180,6 +263,10 @@ pub struct AngleResult {
     pub cl: f64,
     /// Mean C_m about O over the window.
     pub cm: f64,
+    /// Mean axial force coefficient `F_z / (q S)` (along +z, against the travel at alpha = 0).
+    pub cx: f64,
+    /// Mean normal force coefficient `-F_x / (q S)` (against the cross-flow velocity).
+    pub cy: f64,
     /// Standard deviation of C_D over the window.
     pub cd_std: f64,
     /// Standard deviation of C_m over the window.
@@ -260,19 +347,20 @@ pub fn is_settled(
 }
 
 /// One angle's wind-tunnel run (see the module docs); every step is averaged in the window,
-/// every `record_every_steps`-th recorded with times offset by `t_offset`.
+/// every `record_every_steps`-th recorded with times offset by `t_offset`; `k` numbers the
+/// run's snapshots.
 #[allow(clippy::too_many_arguments)]
 pub fn run_angle(
     cfg: &Config,
     inputs: &FlightInputs,
-    mesh: &CanopyMesh,
+    model: &Model,
     alpha_deg: f64,
     ctx: &RunContext,
     rec: &mut FsiRecorder,
     t_offset: f64,
+    k: usize,
 ) -> Result<AngleResult, SimError> {
     let cp = &cfg.coeffs;
-    let (s0, dc) = (cfg.canopy.nominal_area_m2(), cfg.canopy.dc());
     let dir = FsiSystem::velocity_direction(alpha_deg.to_radians());
     let v = dir.map(|d| d * cp.speed_mps);
     let mut fsi = cfg.fsi.clone();
@@ -282,27 +370,42 @@ pub fn run_angle(
         fsi.ambient_pressure_pa =
             Some(rho * cp.speed_mps * cp.speed_mps / (cfg.fsi.fluid.gamma * m * m));
     }
-    let all: Vec<u32>;
-    let held: &[u32] = if cp.rigid {
-        all = (0..mesh.inflated.len() as u32).collect();
-        &all
-    } else {
-        &mesh.vent
+    let o = [0.0, 0.0, cp.altitude_m];
+    let ((s_ref, l_ref), mut tunnel) = match model {
+        Model::Canopy(mesh) => {
+            let all: Vec<u32>;
+            let held: &[u32] = if cp.rigid {
+                all = (0..mesh.inflated.len() as u32).collect();
+                &all
+            } else {
+                &mesh.vent
+            };
+            let sys = FsiSystem::new(
+                cfg,
+                &fsi,
+                inputs,
+                (**mesh).clone(),
+                &mesh.inflated,
+                o,
+                v,
+                [0.0; 3],
+                PayloadMode::Fixed,
+                held,
+            )?;
+            (
+                (cfg.canopy.nominal_area_m2(), cfg.canopy.dc()),
+                Tunnel::Canopy {
+                    sys: Box::new(sys),
+                    alpha_deg,
+                },
+            )
+        }
+        Model::Body(body) => (
+            (body.reference_area_m2, body.reference_length_m),
+            Tunnel::Body(Box::new(BodyTunnel::new(&fsi, body, alpha_deg, o, v)?)),
+        ),
     };
-    let mut sys = FsiSystem::new(
-        cfg,
-        &fsi,
-        inputs,
-        mesh.clone(),
-        &mesh.inflated,
-        [0.0, 0.0, cp.altitude_m],
-        v,
-        [0.0; 3],
-        PayloadMode::Fixed,
-        held,
-    )?;
-    let (mut cd, mut cl, mut cm, mut area) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut ts: Vec<f64> = Vec::new();
+    let mut samples = Samples::default();
     let mut steps = 0usize;
     let mut settled = false;
     // Settling is checked every quarter window.
@@ -310,34 +413,34 @@ pub fn run_angle(
     // Normal to the velocity in the plane of the angle: (cos alpha, 0, sin alpha).
     let ar = alpha_deg.to_radians();
     let lift_dir = [ar.cos(), 0.0, ar.sin()];
-    while sys.time_s() < cp.t_end_s * (1.0 - 1e-12) {
-        let r = sys.step(cp.dt_max_s.min(cp.t_end_s - sys.time_s()));
+    while tunnel.time_s() < cp.t_end_s * (1.0 - 1e-12) {
+        let dt_max = cp.dt_max_s.min(cp.t_end_s - tunnel.time_s());
         steps += 1;
-        if let Some(f) = r.fault {
-            return Err(SimError::Diverged(format!(
-                "alpha = {alpha_deg} deg: {f} at t = {:.6} s, step {steps} (fluid cell {:?}, structure node {:?})",
-                r.t_s, r.fluid_problem, r.structure_node
-            )));
+        let row = tunnel.step(dt_max, s_ref, l_ref).map_err(|e| {
+            SimError::Diverged(format!("alpha = {alpha_deg} deg, step {steps}: {e}"))
+        })?;
+        let now = tunnel.time_s();
+        if now >= cp.average_from_s {
+            let qs = 0.5 * tunnel.fluid().ambient().rho * row.speed_mps * row.speed_mps * s_ref;
+            let f = [row.aero_force_x_n, row.aero_force_y_n, row.aero_force_z_n];
+            samples.t.push(now);
+            samples.cd.push(row.cd);
+            samples.cm.push(row.cm);
+            samples
+                .cl
+                .push((f[0] * lift_dir[0] + f[2] * lift_dir[2]) / qs);
+            samples.cx.push(f[2] / qs);
+            samples.cy.push(-f[0] / qs);
+            samples.area.push(row.projected_area_m2);
         }
-        let row = FsiRow::of(&sys, &r, alpha_deg, s0, dc);
-        if sys.time_s() >= cp.average_from_s {
-            let q = 0.5 * sys.fluid.ambient().rho * row.speed_mps * row.speed_mps;
-            let f = r.aero_force_n;
-            let l = f[0] * lift_dir[0] + f[2] * lift_dir[2];
-            ts.push(sys.time_s());
-            cd.push(row.cd);
-            cm.push(row.cm);
-            cl.push(l / (q * s0));
-            area.push(row.projected_area_m2);
-        }
-        let now = sys.time_s();
         if now >= next_check - 1e-12 {
             next_check += 0.25 * cp.window_s;
+            let sm = &samples;
             if is_settled(
-                &ts,
-                &cd,
-                &cm,
-                &cl,
+                &sm.t,
+                &sm.cd,
+                &sm.cm,
+                &sm.cl,
                 now,
                 cp.average_from_s,
                 cp.window_s,
@@ -346,7 +449,7 @@ pub fn run_angle(
                 settled = true;
             }
         }
-        if steps % cfg.fsi.record_every_steps == 0 {
+        if steps % cfg.fsi.record_every_steps == 0 || settled {
             let mut row = row;
             row.t_s += t_offset;
             rec.row(&row)?;
@@ -355,41 +458,90 @@ pub fn run_angle(
             return Err(SimError::Interrupted);
         }
         if settled {
-            if steps % cfg.fsi.record_every_steps != 0 {
-                let mut row = row;
-                row.t_s += t_offset;
-                rec.row(&row)?;
-            }
             break;
         }
     }
-    if cfg.fsi.canopy_snapshots > 0 {
-        rec.canopy_snapshot(ctx, &sys)?;
-    }
-    if cfg.fsi.fluid_snapshots > 0 {
-        rec.fluid_snapshot(ctx, &sys)?;
-    }
+    tunnel.snapshots(cfg, ctx, rec, k)?;
     // The averaging window: the last window_s of the run, not before average_from_s.
-    let end = sys.time_s();
+    let end = tunnel.time_s();
     let start = (end - cp.window_s).max(cp.average_from_s);
-    let lo = ts.partition_point(|&x| x < start);
-    let (cd_m, cd_s) = mean_std(&cd[lo..]);
-    let (cm_m, cm_s) = mean_std(&cm[lo..]);
+    let sm = &samples;
+    let lo = sm.t.partition_point(|&x| x < start);
+    let mean = |y: &[f64]| mean_std(&y[lo..]);
+    let (cd_m, cd_s) = mean(&sm.cd);
+    let (cm_m, cm_s) = mean(&sm.cm);
     Ok(AngleResult {
         alpha_deg,
         cd: cd_m,
-        cl: mean_std(&cl[lo..]).0,
+        cl: mean(&sm.cl).0,
         cm: cm_m,
+        cx: mean(&sm.cx).0,
+        cy: mean(&sm.cy).0,
         cd_std: cd_s,
         cm_std: cm_s,
-        projected_area_m2: mean_std(&area[lo..]).0,
+        projected_area_m2: mean(&sm.area).0,
         steps,
-        cd_uncertainty: batch_means_error(&ts, &cd, start, end + 1e-12, cp.batches),
-        cm_uncertainty: batch_means_error(&ts, &cm, start, end + 1e-12, cp.batches),
+        cd_uncertainty: batch_means_error(&sm.t, &sm.cd, start, end + 1e-12, cp.batches),
+        cm_uncertainty: batch_means_error(&sm.t, &sm.cm, start, end + 1e-12, cp.batches),
         settled,
         window_start_s: start,
         window_end_s: end,
     })
+}
+
+/// The samples of a run from `average_from_s` on.
+#[derive(Default)]
+struct Samples {
+    t: Vec<f64>,
+    cd: Vec<f64>,
+    cl: Vec<f64>,
+    cm: Vec<f64>,
+    cx: Vec<f64>,
+    cy: Vec<f64>,
+    area: Vec<f64>,
+}
+
+/// Table rows `(alpha, columns)` from a sweep: angles >= 0 in increasing order; where both
+/// `alpha` and `-alpha` were run they are averaged as a mirror pair (a column marked `odd`
+/// changes sign), a negative angle without its mirror is mirrored, and odd columns are 0 at
+/// `alpha = 0` by symmetry (the flight model needs an odd column to vanish there).
+pub fn mirror_rows<const N: usize>(
+    results: &[AngleResult],
+    columns: impl Fn(&AngleResult) -> [f64; N],
+    odd: [bool; N],
+) -> Vec<(f64, [f64; N])> {
+    let mut rows: Vec<(f64, [f64; N], usize)> = Vec::new();
+    for r in results {
+        let (a, sign) = if r.alpha_deg < 0.0 {
+            (-r.alpha_deg, -1.0)
+        } else {
+            (r.alpha_deg, 1.0)
+        };
+        let mut c = columns(r);
+        for (x, &o) in c.iter_mut().zip(&odd) {
+            if o {
+                *x *= sign;
+            }
+        }
+        match rows.iter_mut().find(|x| x.0 == a) {
+            Some(x) => {
+                for (s, v) in x.1.iter_mut().zip(c) {
+                    *s += v;
+                }
+                x.2 += 1;
+            }
+            None => rows.push((a, c, 1)),
+        }
+    }
+    rows.sort_by(|x, y| x.0.total_cmp(&y.0));
+    rows.into_iter()
+        .map(|(a, mut c, n)| {
+            for (x, &o) in c.iter_mut().zip(&odd) {
+                *x = if o && a == 0.0 { 0.0 } else { *x / n as f64 };
+            }
+            (a, c)
+        })
+        .collect()
 }
 
 /// The rows `(alpha_deg, C_D, C_m)` of the flight table from a sweep: angles >= 0 in
@@ -397,28 +549,9 @@ pub fn run_angle(
 /// pair (`C_D` even, `C_m` odd), a negative angle without its mirror is mirrored, and
 /// `C_m(0) = 0` by symmetry (the flight model needs an odd column to vanish at 0).
 pub fn flight_table_rows(results: &[AngleResult]) -> Vec<(f64, f64, f64)> {
-    let mut rows: Vec<(f64, f64, f64, usize)> = Vec::new();
-    for r in results {
-        let (a, sign) = if r.alpha_deg < 0.0 {
-            (-r.alpha_deg, -1.0)
-        } else {
-            (r.alpha_deg, 1.0)
-        };
-        match rows.iter_mut().find(|x| x.0 == a) {
-            Some(x) => {
-                x.1 += r.cd;
-                x.2 += sign * r.cm;
-                x.3 += 1;
-            }
-            None => rows.push((a, r.cd, sign * r.cm, 1)),
-        }
-    }
-    rows.sort_by(|x, y| x.0.total_cmp(&y.0));
-    rows.into_iter()
-        .map(|(a, cd, cm, n)| {
-            let n = n as f64;
-            (a, cd / n, if a == 0.0 { 0.0 } else { cm / n })
-        })
+    mirror_rows(results, |r| [r.cd, r.cm], [false, true])
+        .into_iter()
+        .map(|(a, [cd, cm])| (a, cd, cm))
         .collect()
 }
 
@@ -431,8 +564,20 @@ impl Scenario for CoeffsScenario {
         c.fsi.validate()?;
         c.coeffs.validate()?;
         let inputs = read_flight_inputs(loaded)?;
-        let mesh = CanopyMesh::generate(&c.canopy, &c.lines);
-        Ok(CoeffsRun { inputs, mesh })
+        let model = match &c.coeffs.body {
+            None => Model::Canopy(Box::new(CanopyMesh::generate(&c.canopy, &c.lines))),
+            Some(b) => {
+                if c.fsi.coupling.method == Some(paradyn_coupling::Method::Penalty) {
+                    return Err(InputError::new(
+                        "fsi.coupling.method",
+                        "a `coeffs.body` run uses the embedded coupling (a rigid surface has no \
+                         fabric nodes to penalise); remove `penalty`",
+                    ));
+                }
+                Model::Body(Box::new(Body::read(b, |p| loaded.resolve(p))?))
+            }
+        };
+        Ok(CoeffsRun { inputs, model })
     }
 
     fn run(
@@ -453,7 +598,7 @@ impl Scenario for CoeffsScenario {
             ctx.progress
                 .update(i as f64, &format!("alpha = {a} deg ({} of {n})", i + 1));
             let t0 = i as f64 * cp.t_end_s;
-            match run_angle(cfg, &run.inputs, &run.mesh, a, ctx, &mut rec, t0) {
+            match run_angle(cfg, &run.inputs, &run.model, a, ctx, &mut rec, t0, i) {
                 Ok(r) => {
                     rec.log(
                         t0 + cp.t_end_s,
@@ -472,28 +617,58 @@ impl Scenario for CoeffsScenario {
         ctx.progress.finish();
         rec.finish()?;
         // Tables.
-        let mut table = String::from(
-            "# Canopy coefficients from `paradyn coeffs` (coupled FSI wind-tunnel runs).\n\
-             # C_D on S0; C_m about the confluence point O on S0 Dc, positive increasing alpha.\n",
-        );
-        table.push_str(
-            "# Angles >= 0; a run at -alpha is mirrored into alpha (C_D even, C_m odd) and\n\
-             # averaged with it; C_m(0) = 0 by symmetry.\n",
-        );
-        table.push_str("alpha_deg,cd,cm\n");
-        for (a, cd, cm) in flight_table_rows(&results) {
-            table.push_str(&format!("{a:?},{cd:?},{cm:?}\n"));
+        let body = match &run.model {
+            Model::Body(b) => Some(b),
+            Model::Canopy(_) => None,
+        };
+        if let Some(b) = body {
+            let mut t = format!(
+                "# Payload coefficients from `paradyn coeffs` on the rigid body `{}`\n\
+                 # (coupled FSI wind-tunnel runs; coeffs.body, docs/fsi.md).\n\
+                 # C_x (axial, against the travel at alpha = 0) and C_y (normal, against the\n\
+                 # cross flow) on {} m^2; C_m about the mesh origin on {} m^2 x {} m, positive\n\
+                 # increasing alpha. Angles >= 0; -alpha mirrored (C_x even, C_y and C_m odd).\n",
+                b.source,
+                num(b.reference_area_m2),
+                num(b.reference_area_m2),
+                num(b.reference_length_m)
+            );
+            t.push_str("alpha_deg,cx,cy,cm\n");
+            for [a, cx, cy, cm] in payload_rows(&results) {
+                t.push_str(&format!("{a:?},{cx:?},{cy:?},{cm:?}\n"));
+            }
+            paradyn_record::rundir::write_atomic(
+                &ctx.path("payload-coefficients.csv"),
+                t.as_bytes(),
+            )
+            .map_err(out)?;
         }
-        paradyn_record::rundir::write_atomic(
-            &ctx.path("canopy-coefficients.csv"),
-            table.as_bytes(),
-        )
-        .map_err(out)?;
+        if body.is_none() {
+            let mut table = String::from(
+                "# Canopy coefficients from `paradyn coeffs` (coupled FSI wind-tunnel runs).\n\
+                 # C_D on S0; C_m about the confluence point O on S0 Dc, positive increasing alpha.\n",
+            );
+            table.push_str(
+                "# Angles >= 0; a run at -alpha is mirrored into alpha (C_D even, C_m odd) and\n\
+                 # averaged with it; C_m(0) = 0 by symmetry.\n",
+            );
+            table.push_str("alpha_deg,cd,cm\n");
+            for (a, cd, cm) in flight_table_rows(&results) {
+                table.push_str(&format!("{a:?},{cd:?},{cm:?}\n"));
+            }
+            paradyn_record::rundir::write_atomic(
+                &ctx.path("canopy-coefficients.csv"),
+                table.as_bytes(),
+            )
+            .map_err(out)?;
+        }
         let cols = [
             "alpha_deg",
             "cd",
             "cl",
             "cm",
+            "cx",
+            "cy",
             "cd_std",
             "cm_std",
             "projected_area_m2",
@@ -511,6 +686,8 @@ impl Scenario for CoeffsScenario {
                 r.cd,
                 r.cl,
                 r.cm,
+                r.cx,
+                r.cy,
                 r.cd_std,
                 r.cm_std,
                 r.projected_area_m2,
@@ -564,6 +741,14 @@ impl Scenario for CoeffsScenario {
             "cd": results.iter().map(|r| r.cd).collect::<Vec<_>>(),
             "cm": results.iter().map(|r| r.cm).collect::<Vec<_>>(),
             "cl": results.iter().map(|r| r.cl).collect::<Vec<_>>(),
+            "cx": results.iter().map(|r| r.cx).collect::<Vec<_>>(),
+            "cy": results.iter().map(|r| r.cy).collect::<Vec<_>>(),
+            "body": body.map(|b| json!({
+                "mesh": b.source,
+                "triangles": b.mesh.triangles.len(),
+                "reference_area_m2": b.reference_area_m2,
+                "reference_length_m": b.reference_length_m,
+            })),
             "cd_uncertainty": results.iter().map(|r| r.cd_uncertainty).collect::<Vec<_>>(),
             "cm_uncertainty": results.iter().map(|r| r.cm_uncertainty).collect::<Vec<_>>(),
             "settled": results.iter().map(|r| r.settled).collect::<Vec<_>>(),

@@ -172,23 +172,29 @@ pub fn merge_into_defaults(base: &mut toml::Table, user: toml::Table) {
 /// Keys holding file paths (or `builtin:NAME`). A relative path is made absolute against the
 /// config file's directory when loading, so the resolved `config.toml` a run writes replays
 /// from any directory (issue 13). Each is `section.key`.
-const PATH_KEYS: [&str; 4] = [
+const PATH_KEYS: [&str; 5] = [
     "flight.canopy_table",
     "flight.payload_table",
     "wind.profile_table",
     "mesh.import_file",
+    "coeffs.body.mesh",
 ];
+
+/// The value at the dotted path `parts` in `t`, if every section on the way is a table.
+fn lookup<'a>(t: &'a mut toml::Table, parts: &[&str]) -> Option<&'a mut Value> {
+    let (first, rest) = parts.split_first()?;
+    let v = t.get_mut(*first)?;
+    match v {
+        _ if rest.is_empty() => Some(v),
+        Value::Table(inner) => lookup(inner, rest),
+        _ => None,
+    }
+}
 
 fn absolute_paths(table: &mut toml::Table, base_dir: &Path) {
     for key in PATH_KEYS {
-        let mut parts = key.split('.');
-        let (Some(section), Some(name)) = (parts.next(), parts.next()) else {
-            continue;
-        };
-        let Some(Value::Table(t)) = table.get_mut(section) else {
-            continue;
-        };
-        if let Some(Value::String(v)) = t.get_mut(name) {
+        let parts: Vec<&str> = key.split('.').collect();
+        if let Some(Value::String(v)) = lookup(table, &parts) {
             let path = Path::new(v.as_str());
             if !v.starts_with("builtin:") && path.is_relative() {
                 if let Ok(abs) = std::path::absolute(base_dir.join(path)) {

@@ -63,6 +63,11 @@ pub struct RunContext {
     pub interrupt: Arc<AtomicBool>,
     /// Progress sink.
     pub progress: Arc<dyn Progress>,
+    /// Pause at the first sample at or after this simulated time: write a checkpoint and stop
+    /// as an interruption does (`--stop-after`; resumable scenarios only).
+    pub stop_after_s: Option<f64>,
+    /// The checkpoint to continue from (`paradyn resume`).
+    pub resume: Option<Arc<crate::checkpoint::Envelope>>,
 }
 
 impl RunContext {
@@ -72,6 +77,8 @@ impl RunContext {
             out_dir: out_dir.into(),
             interrupt: Arc::new(AtomicBool::new(false)),
             progress: Arc::new(Silent),
+            stop_after_s: None,
+            resume: None,
         }
     }
 

@@ -18,7 +18,9 @@
 use std::time::Instant;
 
 use paradyn_core::{euler_from_quat, InputError};
-use paradyn_flight::{simulate, Control, Outcome, Sample, StopReason};
+use paradyn_flight::{
+    simulate, simulate_resumed, Control, Integration, Outcome, RunSettings, Sample, StopReason,
+};
 use paradyn_planning::{classify, LandingBounds, LandingCheck, LandingStatus};
 use paradyn_record::mcap::foxglove::{self, FrameTransform, Log, LogLevel, Time};
 use paradyn_record::mcap::{ns_from_secs, schema_from_example, ChannelId, McapRecorder};
@@ -52,7 +54,7 @@ pub struct DropParams {
 }
 
 /// One row of `trajectory.csv` and one `/flight/state` + `/flight/aero` pair.
-#[derive(Debug, Clone, Copy, Default, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Row {
     pub t_s: f64,
     pub x_m: f64,
@@ -462,6 +464,45 @@ struct FlightObserver<'a> {
     write_error: Option<paradyn_record::Error>,
     stop_at_line_stretch: bool,
     at_line_stretch: bool,
+    /// Checkpoints (the table drop; `None` in the coupled drop's phases).
+    checkpoints: Option<Checkpoints<'a>>,
+}
+
+/// When and where a table drop writes its checkpoints.
+struct Checkpoints<'a> {
+    /// The resolved config the checkpoint belongs to.
+    config_toml: &'a str,
+    /// Simulated interval, s (0: only on a stop).
+    every_s: f64,
+    /// Simulated time of the next periodic checkpoint, s.
+    next_s: f64,
+    /// Pause (checkpoint and stop) at the first sample at or after this time, s.
+    stop_after_s: Option<f64>,
+    /// The run stopped at `stop_after_s`.
+    paused: bool,
+    /// A checkpoint write failed.
+    error: Option<SimError>,
+}
+
+/// What a table drop's checkpoint holds (borrowed when written, owned when read: the same
+/// bincode).
+#[derive(Serialize)]
+struct DropCheckpointRef<'a> {
+    integration: Option<&'a Integration>,
+    rows: &'a [Row],
+    observed: u64,
+    mcap_messages: u64,
+}
+
+/// A table drop's checkpoint: the 9DOF integration at a sample (`None`: taken in the
+/// deployment phase, which a resumed run flies again from release), the trajectory rows so
+/// far, the observer's sample count and how many MCAP messages the record held.
+#[derive(Deserialize)]
+struct DropCheckpoint {
+    integration: Option<Integration>,
+    rows: Vec<Row>,
+    observed: u64,
+    mcap_messages: u64,
 }
 
 impl<'a> FlightObserver<'a> {
@@ -476,6 +517,58 @@ impl<'a> FlightObserver<'a> {
             write_error: None,
             stop_at_line_stretch: false,
             at_line_stretch: false,
+            checkpoints: None,
+        }
+    }
+
+    /// Write a checkpoint at sample `s` (flushing the record first, so the messages it counts
+    /// are on disk even if the process is killed later).
+    fn checkpoint(&mut self, rec: &mut McapRecorder, s: &Sample) -> Result<(), SimError> {
+        let Some(ck) = &self.checkpoints else {
+            return Ok(());
+        };
+        rec.flush().map_err(|e| SimError::Output(e.to_string()))?;
+        let state = DropCheckpointRef {
+            integration: s.resume,
+            rows: if s.resume.is_some() { &self.rows } else { &[] },
+            observed: if s.resume.is_some() { self.n } else { 0 },
+            mcap_messages: if s.resume.is_some() {
+                rec.messages_written()
+            } else {
+                0
+            },
+        };
+        crate::checkpoint::write(self.ctx, "drop", ck.config_toml, s.t, &state)
+    }
+
+    /// Checkpoints due at sample `s`; `Stop` at `--stop-after` or on a failed write.
+    fn checkpoints_due(&mut self, rec: &mut McapRecorder, s: &Sample) -> Control {
+        let Some(ck) = &mut self.checkpoints else {
+            return Control::Continue;
+        };
+        let pause = s.resume.is_some() && ck.stop_after_s.is_some_and(|t| s.t >= t - 1e-9);
+        let periodic = s.resume.is_some() && ck.every_s > 0.0 && s.t >= ck.next_s - 1e-9;
+        let stop = self.ctx.interrupted();
+        if periodic {
+            while ck.next_s <= s.t + 1e-9 {
+                ck.next_s += ck.every_s;
+            }
+        }
+        if pause {
+            ck.paused = true;
+        }
+        if pause || periodic || stop {
+            if let Err(e) = self.checkpoint(rec, s) {
+                if let Some(ck) = &mut self.checkpoints {
+                    ck.error = Some(e);
+                }
+                return Control::Stop;
+            }
+        }
+        if pause {
+            Control::Stop
+        } else {
+            Control::Continue
         }
     }
 
@@ -501,6 +594,9 @@ impl<'a> FlightObserver<'a> {
         }
         if self.stop_at_line_stretch && s.state.line_stretch_time_s.is_some() {
             self.at_line_stretch = true;
+            return Control::Stop;
+        }
+        if self.checkpoints_due(rec, s) == Control::Stop {
             return Control::Stop;
         }
         if self.ctx.interrupted() {
@@ -602,30 +698,109 @@ impl Scenario for DropScenario {
         let start = Instant::now();
         let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
         let model = inputs.model();
-        let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
+        // A resumed run: the checkpoint's state (None: from release).
+        let resumed = match &ctx.resume {
+            Some(env) => {
+                let ck: DropCheckpoint = crate::checkpoint::state(env, &ctx.out_dir)?;
+                ck.integration.is_some().then_some(ck)
+            }
+            None => None,
+        };
+        let mcap = ctx.path("run.mcap");
+        let previous = ctx.path("run.mcap.resume");
+        if resumed.is_some() {
+            std::fs::rename(&mcap, &previous).map_err(|e| {
+                SimError::Output(format!("cannot move {} aside: {e}", mcap.display()))
+            })?;
+        }
+        let mut rec = McapRecorder::create(&mcap).map_err(out)?;
         let ch = FlightChannels::open(&mut rec, &loaded.resolved_toml)?;
-        ch.log(&mut rec, 0.0, LogLevel::Info, "drop started");
-        for w in model.loads.warnings() {
-            ch.log(&mut rec, 0.0, LogLevel::Warning, &w);
-            eprintln!("warning: {w}");
+        match &resumed {
+            Some(ck) => {
+                // The record up to the checkpoint, as the first run wrote it.
+                if let Err(e) = rec.copy_messages(&previous, ck.mcap_messages) {
+                    drop(rec);
+                    let _ = std::fs::rename(&previous, &mcap);
+                    return Err(SimError::Output(format!("resume: {e}")));
+                }
+                let _ = std::fs::remove_file(&previous);
+                let t = ck.integration.as_ref().map_or(0.0, |i| i.state.t);
+                ch.log(
+                    &mut rec,
+                    t,
+                    LogLevel::Info,
+                    &format!("resumed from the checkpoint at t = {t:.3} s"),
+                );
+            }
+            None => {
+                ch.log(&mut rec, 0.0, LogLevel::Info, "drop started");
+                for w in model.loads.warnings() {
+                    ch.log(&mut rec, 0.0, LogLevel::Warning, &w);
+                    eprintln!("warning: {w}");
+                }
+            }
         }
         let z0 = inputs.flight.release_altitude_m();
         ctx.progress.start("drop", z0);
         let mut obs = FlightObserver::new(&ch, ctx, loaded.config.output.mcap_every, z0);
-        let outcome = simulate(&model, &inputs.flight, |s| obs.observe(&mut rec, s));
+        let op = &loaded.config.output;
+        obs.checkpoints = Some(Checkpoints {
+            config_toml: &loaded.resolved_toml,
+            every_s: op.checkpoint_interval_s,
+            next_s: op.checkpoint_interval_s,
+            stop_after_s: ctx.stop_after_s,
+            paused: false,
+            error: None,
+        });
+        let outcome = match resumed {
+            Some(ck) => {
+                let integ = ck.integration.expect("resumed from the 9DOF phase");
+                obs.rows = ck.rows;
+                obs.n = ck.observed;
+                if let Some(c) = &mut obs.checkpoints {
+                    let every = c.every_s;
+                    while every > 0.0 && c.next_s <= integ.state.t + 1e-9 {
+                        c.next_s += every;
+                    }
+                }
+                let settings = RunSettings::from_params(&inputs.flight);
+                simulate_resumed(&model, &settings, integ, |s| obs.observe(&mut rec, s))
+            }
+            None => simulate(&model, &inputs.flight, |s| obs.observe(&mut rec, s)),
+        };
         if let Some(e) = obs.write_error {
             return Err(out(e));
+        }
+        let (paused, ck_error) = match obs.checkpoints.take() {
+            Some(c) => (c.paused, c.error),
+            None => (false, None),
+        };
+        if let Some(e) = ck_error {
+            return Err(e);
         }
         let rows = obs.rows;
         let wall = start.elapsed().as_secs_f64();
         let mut summary = flight_summary(&inputs, &outcome, wall);
         let check = classify(&outcome, &model, &LandingBounds::default());
         add_landing_check(&mut summary, &check);
-        let (level, msg, failed) = stop_message(&outcome, &check, inputs.flight.max_time_s);
+        let (level, mut msg, failed) = stop_message(&outcome, &check, inputs.flight.max_time_s);
+        if paused {
+            msg = format!(
+                "paused at t = {:.3} s (--stop-after): continue with `paradyn resume {}`",
+                outcome.final_state.t,
+                ctx.out_dir.display()
+            );
+        }
         ch.log(&mut rec, rows.last().map_or(0.0, |r| r.t_s), level, &msg);
         rec.finish().map_err(out)?;
         write_flight_tables(ctx, &rows, loaded.config.output.plots)?;
         ctx.write_json("summary.json", &summary)?;
+        if !matches!(
+            outcome.reason,
+            StopReason::Stopped | StopReason::NonFinite { .. }
+        ) {
+            crate::checkpoint::remove(ctx)?;
+        }
         match outcome.reason {
             StopReason::Stopped => Err(SimError::Interrupted),
             StopReason::NonFinite { .. } => Err(SimError::Diverged(msg)),

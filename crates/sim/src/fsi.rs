@@ -232,6 +232,34 @@ pub fn ambient_at(altitude_m: f64, wind_mps: [f64; 3]) -> Ambient {
     }
 }
 
+/// The fluid of a wind-tunnel box around a body that spans `lo..hi` (grid-local: the grid
+/// origin at `o_m`, world axes), its lateral size `scale` (Dc for the canopy): the box is
+/// `fsi.lateral_dc * scale` wide, centred on the axis through the origin, and reaches
+/// `fsi.upstream_dc * scale` below `lo` and `fsi.downstream_dc * scale` above `hi`; the air
+/// is the atmosphere's at `o_m`'s altitude (with `fsi.ambient_pressure_pa` if set) moving at
+/// `wind_mps`.
+pub fn tunnel_fluid(
+    fsi: &FsiParams,
+    lo: [f64; 3],
+    hi: [f64; 3],
+    scale: f64,
+    o_m: [f64; 3],
+    wind_mps: [f64; 3],
+) -> Result<(Fluid, Ambient), InputError> {
+    let half = 0.5 * fsi.lateral_dc * scale;
+    let z0 = lo[2] - fsi.upstream_dc * scale;
+    let z1 = hi[2] + fsi.downstream_dc * scale;
+    let mut fp = fsi.fluid.clone();
+    fp.length_m = Some([2.0 * half, 2.0 * half, z1 - z0]);
+    fp.lower_m = Some([-half, -half, z0]);
+    let mut ambient = ambient_at(o_m[2], wind_mps);
+    if let Some(p) = fsi.ambient_pressure_pa {
+        ambient.p = p;
+    }
+    let fluid = Fluid::new(&fp, ambient, o_m).map_err(|e| e.within("fluid").within("fsi"))?;
+    Ok((fluid, ambient))
+}
+
 /// The canopy nodes' (those with triangles) bounding box in mesh coordinates.
 fn canopy_extent(mesh: &CanopyMesh, shape: &Shape) -> ([f64; 3], [f64; 3]) {
     let mut on = vec![false; shape.len()];
@@ -277,17 +305,7 @@ impl FsiSystem {
         let state = State::placed(shape, &Vec3::from(o_m), &q, &Vec3::from(v_o_mps));
         // The box, in grid-local coordinates (grid origin at O).
         let (lo, hi) = canopy_extent(&mesh, shape);
-        let half = 0.5 * fsi.lateral_dc * dc;
-        let z0 = lo[2] - fsi.upstream_dc * dc;
-        let z1 = hi[2] + fsi.downstream_dc * dc;
-        let mut fp = fsi.fluid.clone();
-        fp.length_m = Some([2.0 * half, 2.0 * half, z1 - z0]);
-        fp.lower_m = Some([-half, -half, z0]);
-        let mut ambient = ambient_at(o_m[2], wind_mps);
-        if let Some(p) = fsi.ambient_pressure_pa {
-            ambient.p = p;
-        }
-        let fluid = Fluid::new(&fp, ambient, o_m).map_err(|e| e.within("fluid").within("fsi"))?;
+        let (fluid, ambient) = tunnel_fluid(fsi, lo, hi, dc, o_m, wind_mps)?;
         let n = structure.nodes();
         let penalty = Penalty::new(fsi.coupling, n)?;
         let cp = fsi.coupling;

@@ -100,41 +100,68 @@ impl FsiRow {
     /// about the world y axis (the axis about which alpha grows for the tilted velocity of
     /// [`FsiSystem::velocity_direction`]).
     pub fn of(sys: &FsiSystem, r: &FsiStep, alpha_deg: f64, s0: f64, dc: f64) -> Self {
-        let amb = sys.fluid.ambient();
-        let v = [
-            sys.v_o_mps[0] - amb.velocity[0],
-            sys.v_o_mps[1] - amb.velocity[1],
-            sys.v_o_mps[2] - amb.velocity[2],
-        ];
-        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        let f = r.aero_force_n;
-        let drag = -(f[0] * v[0] + f[1] * v[1] + f[2] * v[2]) / speed;
-        let q = 0.5 * amb.rho * speed * speed;
         let lf = r.line_force_n;
         Self {
-            t_s: r.t_s,
-            alpha_deg,
-            altitude_m: sys.o_m[2],
-            x_m: sys.o_m[0],
-            y_m: sys.o_m[1],
-            vx_mps: sys.v_o_mps[0],
-            vy_mps: sys.v_o_mps[1],
-            vz_mps: sys.v_o_mps[2],
-            speed_mps: speed,
             projected_area_m2: sys.projected_area_m2(),
-            drag_n: drag,
             line_force_n: (lf[0] * lf[0] + lf[1] * lf[1] + lf[2] * lf[2]).sqrt(),
-            cd: drag / (q * s0),
-            cm: r.aero_moment_o_nm[1] / (q * s0 * dc),
-            aero_force_x_n: f[0],
-            aero_force_y_n: f[1],
-            aero_force_z_n: f[2],
-            moment_o_y_nm: r.aero_moment_o_nm[1],
             max_penetration_m: r.coupling.max_penetration_m,
             max_pressure_pa: r.coupling.max_pressure_pa,
             coupled_points: r.coupling.active as f64,
             dt_s: r.dt_s,
             substeps: r.substeps as f64,
+            ..Self::of_loads(
+                r.t_s,
+                alpha_deg,
+                sys.o_m,
+                sys.v_o_mps,
+                &sys.fluid.ambient(),
+                (r.aero_force_n, r.aero_moment_o_nm),
+                s0,
+                dc,
+            )
+        }
+    }
+
+    /// The kinematic and load columns of a row: O at `o_m` moving at `v_o_mps` through the
+    /// air `amb`, the aerodynamic force and moment about O `(f, m)`, the coefficients on the
+    /// reference area `s` and length `l`; the coupling columns zero.
+    #[allow(clippy::too_many_arguments)]
+    pub fn of_loads(
+        t_s: f64,
+        alpha_deg: f64,
+        o_m: [f64; 3],
+        v_o_mps: [f64; 3],
+        amb: &paradyn_fluid::Ambient,
+        (f, m): ([f64; 3], [f64; 3]),
+        s: f64,
+        l: f64,
+    ) -> Self {
+        let v = [
+            v_o_mps[0] - amb.velocity[0],
+            v_o_mps[1] - amb.velocity[1],
+            v_o_mps[2] - amb.velocity[2],
+        ];
+        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let drag = -(f[0] * v[0] + f[1] * v[1] + f[2] * v[2]) / speed;
+        let q = 0.5 * amb.rho * speed * speed;
+        Self {
+            t_s,
+            alpha_deg,
+            altitude_m: o_m[2],
+            x_m: o_m[0],
+            y_m: o_m[1],
+            vx_mps: v_o_mps[0],
+            vy_mps: v_o_mps[1],
+            vz_mps: v_o_mps[2],
+            speed_mps: speed,
+            drag_n: drag,
+            cd: drag / (q * s),
+            cm: m[1] / (q * s * l),
+            aero_force_x_n: f[0],
+            aero_force_y_n: f[1],
+            aero_force_z_n: f[2],
+            moment_o_y_nm: m[1],
+            ..Self::default()
         }
     }
 }
@@ -253,8 +280,12 @@ impl FsiRecorder {
     }
 
     /// A fluid snapshot (`vtk/fluid_NNNN.vti`).
-    pub fn fluid_snapshot(&mut self, ctx: &RunContext, sys: &FsiSystem) -> Result<(), SimError> {
-        crate::fluid_cmd::write_snapshot(ctx, &sys.fluid, self.fluid_k, &mut self.fluid_pvd)?;
+    pub fn fluid_snapshot(
+        &mut self,
+        ctx: &RunContext,
+        fluid: &paradyn_fluid::Fluid,
+    ) -> Result<(), SimError> {
+        crate::fluid_cmd::write_snapshot(ctx, fluid, self.fluid_k, &mut self.fluid_pvd)?;
         self.fluid_k += 1;
         Ok(())
     }

@@ -169,7 +169,7 @@ pub fn run_inflation(
     let start = std::time::Instant::now();
     rec.canopy_snapshot(ctx, sys)?;
     if fsi.fluid_snapshots > 0 {
-        rec.fluid_snapshot(ctx, sys)?;
+        rec.fluid_snapshot(ctx, &sys.fluid)?;
     }
     ctx.progress.start("inflate", 1000.0);
     let (mut k_canopy, mut k_fluid) = (1usize, 1usize);
@@ -202,7 +202,7 @@ pub fn run_inflation(
             k_canopy += 1;
         }
         if snapshot_due(fsi.fluid_snapshots, k_fluid, frac) {
-            rec.fluid_snapshot(ctx, sys)?;
+            rec.fluid_snapshot(ctx, &sys.fluid)?;
             k_fluid += 1;
         }
         ctx.progress.update(
@@ -226,7 +226,7 @@ pub fn run_inflation(
         rec.canopy_snapshot(ctx, sys)?;
     }
     if fsi.fluid_snapshots > 1 {
-        rec.fluid_snapshot(ctx, sys)?;
+        rec.fluid_snapshot(ctx, &sys.fluid)?;
     }
     let wall = start.elapsed().as_secs_f64();
     Ok(InflationRun {

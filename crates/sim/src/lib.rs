@@ -2,6 +2,7 @@
 //! mesh, stability, ...). It composes the physics crates and writes through `record`; it never
 //! parses command lines and never prints: progress and messages go through [`RunContext`].
 
+pub mod checkpoint;
 pub mod config;
 pub mod context;
 
@@ -12,6 +13,7 @@ pub use scenario::Scenario;
 pub mod drop;
 pub mod setup;
 pub use setup::Config;
+pub mod coeffs_body;
 pub mod coeffs_cmd;
 pub mod fluid_cmd;
 pub mod fsi;

@@ -1,8 +1,9 @@
 //! `paradyn mesh`: the DGB canopy's three shapes (stress-free reference, inflated design,
 //! folded cone) as VTK `.vtu` and Gmsh `.msh` v4.1, with counts, areas and the geometric
-//! porosity; or, with `mesh.import_file`, an imported Gmsh / LS-DYNA mesh checked and converted.
+//! porosity; or, with `mesh.import_file`, an imported Gmsh / VTK / LS-DYNA mesh checked and
+//! converted.
 
-use paradyn_canopy::io::{read_gmsh, read_lsdyna, write_gmsh, write_vtu};
+use paradyn_canopy::io::{read_gmsh, read_lsdyna, read_vtu, write_gmsh, write_vtu};
 use paradyn_canopy::{CanopyMesh, Mesh};
 use paradyn_core::InputError;
 use serde_json::json;
@@ -26,6 +27,48 @@ fn write(ctx: &RunContext, name: &str, text: &str) -> Result<(), SimError> {
         .map_err(|e| SimError::Output(e.to_string()))
 }
 
+/// The default payload's surface for `coeffs.body` (`meshes/payload.msh`): the `payload`
+/// section's cylinder of `diameter_m` and `length_m` with a conical nose of a quarter of the
+/// length (the solid that the default inertia is computed for), the nose towards -z, the
+/// origin at the centre of mass (half the length from the nose, as the flight model places
+/// it), 32 nodes around and 17 rings on the cylinder.
+pub fn payload_mesh(p: &paradyn_flight::PayloadParams) -> Mesh {
+    paradyn_canopy::payload_body(
+        p.length_m,
+        p.diameter_m,
+        0.25 * p.length_m,
+        0.5 * p.length_m,
+        32,
+        17,
+    )
+}
+
+/// Read a mesh file by its extension: Gmsh `.msh`, VTK `.vtu` (ASCII) or LS-DYNA
+/// `.k`/`.key`/`.dyn`, checked ([`paradyn_canopy::Mesh::check`]); `key` is the config key
+/// that named it (in the messages of an unreadable file or an unknown extension). Returns the
+/// file's name as shown in messages and the mesh.
+pub fn read_mesh_file(key: &str, path: &std::path::Path) -> Result<(String, Mesh), InputError> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError::new(key, format!("cannot read `{name}`: {e}")))?;
+    let mesh = if name.ends_with(".msh") {
+        read_gmsh(&text, &name)?
+    } else if name.ends_with(".vtu") {
+        read_vtu(&text, &name)?
+    } else if name.ends_with(".k") || name.ends_with(".key") || name.ends_with(".dyn") {
+        read_lsdyna(&text, &name)?
+    } else {
+        return Err(InputError::new(
+            key,
+            format!(
+                "`{name}`: expected a Gmsh `.msh`, VTK `.vtu` or LS-DYNA `.k`/`.key`/`.dyn` file"
+            ),
+        ));
+    };
+    mesh.check().map_err(|r| InputError::new(name.clone(), r))?;
+    Ok((name, mesh))
+}
+
 impl Scenario for MeshScenario {
     type Config = Config;
     type Prepared = MeshJob;
@@ -37,24 +80,7 @@ impl Scenario for MeshScenario {
                 &c.canopy, &c.lines,
             )))),
             Some(f) => {
-                let path = loaded.resolve(f);
-                let name = path.display().to_string();
-                let text = std::fs::read_to_string(&path).map_err(|e| {
-                    InputError::new("mesh.import_file", format!("cannot read `{name}`: {e}"))
-                })?;
-                let mesh = if name.ends_with(".msh") {
-                    read_gmsh(&text, &name)?
-                } else if name.ends_with(".k") || name.ends_with(".key") || name.ends_with(".dyn") {
-                    read_lsdyna(&text, &name)?
-                } else {
-                    return Err(InputError::new(
-                        "mesh.import_file",
-                        format!(
-                            "`{name}`: expected a Gmsh `.msh` or LS-DYNA `.k`/`.key`/`.dyn` file"
-                        ),
-                    ));
-                };
-                mesh.check().map_err(|r| InputError::new(name.clone(), r))?;
+                let (name, mesh) = read_mesh_file("mesh.import_file", &loaded.resolve(f))?;
                 Ok(MeshJob::Imported(name, mesh))
             }
         }
@@ -84,6 +110,13 @@ impl Scenario for MeshScenario {
                         &write_gmsh(&cm.with_shape(shape)),
                     )?;
                 }
+                let payload = payload_mesh(&loaded.config.payload);
+                write(
+                    ctx,
+                    "payload.vtu",
+                    &write_vtu(&payload, &payload.nodes, &[], &[]),
+                )?;
+                write(ctx, "payload.msh", &write_gmsh(&payload))?;
                 let s = cm.summary(canopy.nominal_area_m2());
                 json!({
                     "source": "generated",
@@ -103,6 +136,7 @@ impl Scenario for MeshScenario {
                     "line_length_m": s.line_length_m,
                     "canopy_mass_kg": canopy.canopy_mass_kg(),
                     "lines_mass_kg": loaded.config.lines.lines_mass_kg(canopy),
+                    "payload_triangles": payload.triangles.len(),
                 })
             }
             MeshJob::Imported(name, mesh) => {

@@ -68,6 +68,10 @@ pub struct OutputParams {
     /// Record every n-th flight sample to MCAP (`flight.sample_dt_s` sets the sample rate).
     /// Default 1.
     pub mcap_every: u32,
+    /// Checkpoint interval of a `drop`, simulated seconds (`checkpoint.bin`, for
+    /// `paradyn resume`); 0 writes checkpoints only on SIGINT, SIGTERM, SIGHUP and
+    /// `--stop-after`. Default 30.
+    pub checkpoint_interval_s: f64,
 }
 
 impl Default for OutputParams {
@@ -75,6 +79,7 @@ impl Default for OutputParams {
         Self {
             plots: true,
             mcap_every: 1,
+            checkpoint_interval_s: 30.0,
         }
     }
 }
@@ -88,6 +93,16 @@ impl Validate for Config {
         self.wind.validate().map_err(|e| e.within("wind"))?;
         if self.output.mcap_every == 0 {
             return Err(InputError::new("output.mcap_every", "must be at least 1"));
+        }
+        let ci = self.output.checkpoint_interval_s;
+        if !(ci == 0.0 || (1e-3..=1e6).contains(&ci)) {
+            return Err(InputError::new(
+                "output.checkpoint_interval_s",
+                format!(
+                    "must be 0 (only on a stop) or within [0.001, 1e6] s, got {}",
+                    paradyn_core::error::check::num(ci)
+                ),
+            ));
         }
         self.fsi.validate()?;
         self.inflate.validate()?;

@@ -137,6 +137,58 @@ fn walk<'a>(
     Ok((finished, None))
 }
 
+/// One message of an MCAP file: its channel's topic, log time and data.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawMessage {
+    /// Topic of its channel.
+    pub topic: String,
+    /// Log time, ns.
+    pub log_time_ns: u64,
+    /// The message bytes.
+    pub data: Vec<u8>,
+}
+
+/// The first `n` messages of the MCAP file at `path`, in the order they were written (a file
+/// cut short by a killed run is read up to its last complete chunk). Fewer than `n` is
+/// [`Error::NotMcap`] naming how many there were.
+pub fn read_messages(path: impl AsRef<Path>, n: u64) -> Result<Vec<RawMessage>> {
+    let path = path.as_ref();
+    let bytes = read_file(path)?;
+    let mut topics: BTreeMap<u16, String> = BTreeMap::new();
+    let mut out = Vec::new();
+    walk(path, &bytes, |record| {
+        match record {
+            Record::Channel(ch) => {
+                topics.insert(ch.id, ch.topic);
+            }
+            Record::Message { header, data } if (out.len() as u64) < n => {
+                let topic =
+                    topics
+                        .get(&header.channel_id)
+                        .cloned()
+                        .ok_or_else(|| Error::NotMcap {
+                            path: path.to_path_buf(),
+                            reason: format!("message on unknown channel {}", header.channel_id),
+                        })?;
+                out.push(RawMessage {
+                    topic,
+                    log_time_ns: header.log_time,
+                    data: data.into_owned(),
+                });
+            }
+            _ => {}
+        }
+        Ok(())
+    })?;
+    if (out.len() as u64) < n {
+        return Err(Error::NotMcap {
+            path: path.to_path_buf(),
+            reason: format!("holds {} messages, {n} expected", out.len()),
+        });
+    }
+    Ok(out)
+}
+
 /// Summarises the MCAP file at `path`. A missing file is [`Error::Io`]; a file that is not
 /// MCAP is [`Error::NotMcap`]. A file cut short (a killed run) is reported with
 /// [`Summary::truncated`] set, not as an error, so its contents can still be inspected.

@@ -72,6 +72,10 @@ pub struct McapRecorder {
     sequence: HashMap<u16, u32>,
     /// Reused serialisation buffer, so steady-state writes do not allocate.
     buf: Vec<u8>,
+    /// Channel id per topic.
+    topics: HashMap<String, u16>,
+    /// Messages written so far.
+    messages: u64,
 }
 
 impl std::fmt::Debug for McapRecorder {
@@ -103,6 +107,8 @@ impl McapRecorder {
             path,
             sequence: HashMap::new(),
             buf: Vec::with_capacity(4096),
+            topics: HashMap::new(),
+            messages: 0,
         })
     }
 
@@ -156,6 +162,7 @@ impl McapRecorder {
         let id = w
             .add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new())
             .map_err(err)?;
+        self.topics.insert(topic.to_string(), id);
         Ok(ChannelId(id))
     }
 
@@ -201,10 +208,34 @@ impl McapRecorder {
             publish_time: log_time_ns,
         };
         *seq = seq.wrapping_add(1);
+        self.messages += 1;
         let path = self.path.clone();
         self.writer()?
             .write_to_known_channel(&header, json)
             .map_err(|source| Error::McapWrite { path, source })
+    }
+
+    /// Messages written so far (a checkpoint stores it, see [`Self::copy_messages`]).
+    pub fn messages_written(&self) -> u64 {
+        self.messages
+    }
+
+    /// Write the first `n` messages of the MCAP file `from` again, in order, with their log
+    /// times, each on this recorder's channel of the same topic (registered beforehand): a
+    /// resumed run rebuilds its record up to its checkpoint, so the record has no gap and no
+    /// duplicate. The per-channel sequence numbers come out as the first run wrote them.
+    pub fn copy_messages(&mut self, from: &Path, n: u64) -> Result<()> {
+        for m in inspect::read_messages(from, n)? {
+            let Some(&id) = self.topics.get(&m.topic) else {
+                return Err(Error::InvalidInput(format!(
+                    "{}: topic `{}` has no channel in the new record",
+                    from.display(),
+                    m.topic
+                )));
+            };
+            self.write_json_bytes(ChannelId(id), m.log_time_ns, &m.data)?;
+        }
+        Ok(())
     }
 
     /// Writes a metadata record `name` with string entries (the config: name

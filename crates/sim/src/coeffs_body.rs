@@ -1,0 +1,297 @@
+//! `coeffs.body`: the wind-tunnel procedure of `paradyn coeffs` on any rigid surface mesh (a
+//! payload, a rigid canopy model, a validation body) instead of the canopy.
+//!
+//! The body's triangles are held rigid in the mesh's axes (mesh axes are world axes) with the
+//! mesh origin at O; as for the canopy, at `alpha = 0` the body moves along -z (the flow meets
+//! the side facing -z) and at `alpha` along [`crate::fsi::FsiSystem::velocity_direction`].
+//! The fluid is the same box as the canopy's ([`crate::fsi::tunnel_fluid`]), sized on the
+//! body's lateral size (twice its largest distance from the z axis through the origin)
+//! instead of Dc, and the coupling is the embedded sharp interface with an impermeable
+//! surface (no fabric porosity). Loads are the walls' loads on the triangles; the moment is
+//! about the mesh origin. Line elements in the mesh are ignored.
+//!
+//! Besides the canopy's columns, a body sweep writes `payload-coefficients.csv`
+//! (`alpha_deg,cx,cy,cm`, readable as `flight.payload_table`) with the flight model's payload
+//! conventions (body x along -z, the direction of travel at `alpha = 0`):
+//! - `C_x = F_z / (q A)`, the axial force against the travel;
+//! - `C_y = -F_x / (q A)`, the normal force against the cross-flow velocity (which is along
+//!   +x for `alpha > 0`);
+//! - `C_m = M_y / (q A L)` about the mesh origin, positive increasing alpha.
+
+use paradyn_canopy::{Loads, Mesh, State};
+use paradyn_core::error::check;
+use paradyn_core::InputError;
+use paradyn_coupling::{Embedded, NodeGeometry, Points};
+use paradyn_fluid::Fluid;
+use serde::{Deserialize, Serialize};
+
+use crate::fsi::FsiParams;
+use crate::fsi_out::FsiRow;
+
+/// Config section `coeffs.body`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodyParams {
+    /// Surface mesh: Gmsh `.msh` (4.x ASCII), VTK `.vtu` (ASCII) or LS-DYNA `.k`/`.key`/
+    /// `.dyn`. Its triangles are the body (closed or open); line elements are ignored.
+    /// Relative to the config file's directory. Required.
+    pub mesh: String,
+    /// Reference area of the coefficients, m^2 (e.g. `pi d^2 / 4` of a payload). Required.
+    pub reference_area_m2: f64,
+    /// Reference length of the moment coefficient, m (e.g. a payload's diameter). Required.
+    pub reference_length_m: f64,
+}
+
+impl BodyParams {
+    /// Check the numbers; errors name `coeffs.body.<key>`.
+    pub fn validate(&self) -> Result<(), InputError> {
+        let w = |e: InputError| e.within("body").within("coeffs");
+        check::in_range("reference_area_m2", self.reference_area_m2, 1e-8, 1e6).map_err(w)?;
+        check::in_range("reference_length_m", self.reference_length_m, 1e-4, 1e3).map_err(w)?;
+        Ok(())
+    }
+}
+
+/// A body read and checked: its triangles (no segments) and references.
+#[derive(Debug, Clone)]
+pub struct Body {
+    /// The surface (triangles only), mesh coordinates.
+    pub mesh: Mesh,
+    /// The mesh file, as read.
+    pub source: String,
+    /// Reference area, m^2.
+    pub reference_area_m2: f64,
+    /// Reference length, m.
+    pub reference_length_m: f64,
+}
+
+impl Body {
+    /// Read `coeffs.body.mesh` (resolved by `resolve`), drop its line elements and check that
+    /// triangles remain (the readers refuse zero-area triangles, naming their line).
+    pub fn read(
+        p: &BodyParams,
+        resolve: impl Fn(&str) -> std::path::PathBuf,
+    ) -> Result<Self, InputError> {
+        p.validate()?;
+        let (source, mut mesh) =
+            crate::mesh_cmd::read_mesh_file("coeffs.body.mesh", &resolve(&p.mesh))?;
+        mesh.segments.clear();
+        mesh.segment_part.clear();
+        if mesh.triangles.is_empty() {
+            return Err(InputError::new(
+                "coeffs.body.mesh",
+                format!("`{source}` has no triangles (the body is its surface triangles)"),
+            ));
+        }
+        // Keep only the nodes the triangles use.
+        let n = mesh.nodes.len();
+        let mut map = vec![u32::MAX; n];
+        let mut kept = Vec::new();
+        for t in &mut mesh.triangles {
+            for v in t.iter_mut() {
+                let i = *v as usize;
+                if map[i] == u32::MAX {
+                    map[i] = kept.len() as u32;
+                    kept.push(i);
+                }
+                *v = map[i];
+            }
+        }
+        let mut nodes = paradyn_canopy::Shape::zeros(kept.len());
+        for (k, &i) in kept.iter().enumerate() {
+            nodes.set(k, mesh.nodes.get(i));
+        }
+        mesh.nodes = nodes;
+        Ok(Self {
+            mesh,
+            source,
+            reference_area_m2: p.reference_area_m2,
+            reference_length_m: p.reference_length_m,
+        })
+    }
+
+    /// The bounding box of the nodes, mesh coordinates.
+    pub fn extent(&self) -> ([f64; 3], [f64; 3]) {
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for i in 0..self.mesh.nodes.len() {
+            let p = self.mesh.nodes.get(i);
+            for d in 0..3 {
+                lo[d] = lo[d].min(p[d]);
+                hi[d] = hi[d].max(p[d]);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Twice the largest distance of a node from the z axis through the origin, m: the
+    /// lateral size the box is scaled on.
+    pub fn lateral_size_m(&self) -> f64 {
+        let mut r: f64 = 0.0;
+        for i in 0..self.mesh.nodes.len() {
+            let p = self.mesh.nodes.get(i);
+            r = r.max(p[0].hypot(p[1]));
+        }
+        2.0 * r
+    }
+}
+
+/// The body in its tunnel: the fluid box moving with it and the embedded walls.
+pub struct BodyTunnel {
+    /// The fluid.
+    pub fluid: Fluid,
+    mesh: Mesh,
+    st: State,
+    geom: NodeGeometry,
+    emb: Embedded,
+    loads: Loads,
+    o_m: [f64; 3],
+    v_mps: [f64; 3],
+    alpha_deg: f64,
+    area_m2: f64,
+    length_m: f64,
+}
+
+impl BodyTunnel {
+    /// The body with its origin at `o_m` moving at `v_mps` (world) through still air, the
+    /// box from `fsi` (see the module docs).
+    pub fn new(
+        fsi: &FsiParams,
+        body: &Body,
+        alpha_deg: f64,
+        o_m: [f64; 3],
+        v_mps: [f64; 3],
+    ) -> Result<Self, InputError> {
+        let (lo, hi) = body.extent();
+        let (fluid, _) =
+            crate::fsi::tunnel_fluid(fsi, lo, hi, body.lateral_size_m(), o_m, [0.0; 3])?;
+        let mut st = State::at_rest(&body.mesh.nodes);
+        for i in 0..st.len() {
+            st.x[i] += o_m[0];
+            st.y[i] += o_m[1];
+            st.z[i] += o_m[2];
+            st.vx[i] = v_mps[0];
+            st.vy[i] = v_mps[1];
+            st.vz[i] = v_mps[2];
+        }
+        let n = st.len();
+        Ok(Self {
+            fluid,
+            mesh: body.mesh.clone(),
+            st,
+            geom: NodeGeometry::new(n),
+            emb: Embedded::new(None),
+            loads: Loads::sized(n, 0),
+            o_m,
+            v_mps,
+            alpha_deg,
+            area_m2: body.reference_area_m2,
+            length_m: body.reference_length_m,
+        })
+    }
+
+    /// Time, s.
+    pub fn time_s(&self) -> f64 {
+        self.fluid.state().t_s
+    }
+
+    /// Area projected on the plane normal to the velocity, m^2: half the sum of
+    /// `|a . v_hat|` over the triangles' area vectors, exact for a closed surface (an open
+    /// sheet reports half its projected area).
+    pub fn projected_area_m2(&self) -> f64 {
+        let s = (self.v_mps[0].powi(2) + self.v_mps[1].powi(2) + self.v_mps[2].powi(2)).sqrt();
+        let e = self.v_mps.map(|c| c / s);
+        let mut a = 0.0;
+        for t in &self.mesh.triangles {
+            let p = t.map(|i| self.st.pos(i as usize));
+            let c = paradyn_canopy::triangle_cross(p);
+            a += 0.5 * (c[0] * e[0] + c[1] * e[1] + c[2] * e[2]).abs();
+        }
+        0.5 * a
+    }
+
+    /// One coupled step of at most `dt_max` (s): block the faces the surface crosses, step
+    /// the fluid with the grid at the body's velocity, take the walls' loads, move the body.
+    pub fn step(&mut self, dt_max: f64) -> Result<FsiRow, String> {
+        let tris = &self.mesh.triangles;
+        let st = &self.st;
+        self.geom.update(tris, &st.x, &st.y, &st.z);
+        self.emb.block(
+            &mut self.fluid,
+            tris,
+            &Points::from_state(st, &self.geom),
+            self.v_mps,
+        );
+        let fr = self.fluid.step_stable(self.v_mps, dt_max);
+        if !fr.ok() {
+            return Err(format!(
+                "{} at t = {:.6} s (fluid cell {:?})",
+                if fr.cfl_violation {
+                    "fluid CFL violation"
+                } else {
+                    "fluid: non-finite or non-positive cell"
+                },
+                self.time_s(),
+                fr.problem
+            ));
+        }
+        self.loads.clear();
+        let er = self.emb.loads(
+            &self.fluid,
+            tris,
+            &Points::from_state(&self.st, &self.geom),
+            &mut self.loads,
+        );
+        if er.non_finite > 0 {
+            return Err(format!(
+                "coupling: non-finite loads on {} triangles at t = {:.6} s",
+                er.non_finite,
+                self.time_s()
+            ));
+        }
+        let fm = paradyn_coupling::loads::integrate_loads(&self.st, &self.loads, self.o_m);
+        let row = FsiRow {
+            projected_area_m2: self.projected_area_m2(),
+            max_pressure_pa: er.max_pressure_jump_pa,
+            coupled_points: er.walls as f64,
+            dt_s: fr.dt_s,
+            ..FsiRow::of_loads(
+                self.time_s(),
+                self.alpha_deg,
+                self.o_m,
+                self.v_mps,
+                &self.fluid.ambient(),
+                (fm.force_n, fm.moment_nm),
+                self.area_m2,
+                self.length_m,
+            )
+        };
+        let dt = fr.dt_s;
+        for i in 0..self.st.len() {
+            self.st.x[i] += self.v_mps[0] * dt;
+            self.st.y[i] += self.v_mps[1] * dt;
+            self.st.z[i] += self.v_mps[2] * dt;
+        }
+        for d in 0..3 {
+            self.o_m[d] += self.v_mps[d] * dt;
+        }
+        Ok(row)
+    }
+
+    /// The body's current surface as a VTK `.vtu` (triangles, part ids).
+    pub fn surface_vtu(&self) -> String {
+        let mut shape = paradyn_canopy::Shape::zeros(self.st.len());
+        for i in 0..self.st.len() {
+            shape.set(i, self.st.pos(i));
+        }
+        paradyn_canopy::write_vtu(&self.mesh, &shape, &[], &[])
+    }
+}
+
+/// The rows `(alpha_deg, C_x, C_y, C_m)` of a payload table from the body's force
+/// coefficients: `C_x` along the travel at `alpha = 0` (even), `C_y` and `C_m` odd.
+pub fn payload_rows(results: &[crate::coeffs_cmd::AngleResult]) -> Vec<[f64; 4]> {
+    crate::coeffs_cmd::mirror_rows(results, |r| [r.cx, r.cy, r.cm], [false, true, true])
+        .into_iter()
+        .map(|(a, c)| [a, c[0], c[1], c[2]])
+        .collect()
+}

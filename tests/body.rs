@@ -1,0 +1,246 @@
+//! `coeffs.body`: the wind-tunnel procedure on rigid surface meshes (issue 10, item 5): bad
+//! inputs refused, the moment taken about the mesh origin, exact mirror symmetry, the payload
+//! table accepted by `drop`, and a cube's drag against Hoerner's.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use paradyn_canopy::io::{write_gmsh, write_vtu};
+use paradyn_canopy::{box_body, Mesh};
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_paradyn"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("paradyn-body-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+fn column(s: &serde_json::Value, k: &str) -> Vec<f64> {
+    s[k].as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+/// A cube of side `a` with its centre at `c` relative to the mesh origin.
+fn cube(a: f64, c: [f64; 3]) -> Mesh {
+    let mut m = box_body([a, a, a], 3);
+    for i in 0..m.nodes.len() {
+        let p = m.nodes.get(i);
+        m.nodes.set(i, [p[0] + c[0], p[1] + c[1], p[2] + c[2]]);
+    }
+    m
+}
+
+/// A coarse tunnel for a cube of side 0.3 m: a 0.42 m lateral size (its diagonal), a box
+/// 3 of those wide, 1 upstream and 2 downstream, 24 x 24 x 38 uniform cells (4 across the
+/// cube), 0.06 s at 30 m/s (6 cube lengths of travel).
+fn coarse_body_run(dir: &Path, mesh: &Path, alpha: &str, extra: &[&str]) -> serde_json::Value {
+    let out = dir.join("run");
+    let body = format!(
+        "coeffs.body={{ mesh = \"{}\", reference_area_m2 = 0.09, reference_length_m = 0.3 }}",
+        mesh.display()
+    );
+    let mut args = vec![
+        "coeffs",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        &body,
+        "--set",
+        alpha,
+        "--set",
+        "fsi.lateral_dc=3",
+        "--set",
+        "fsi.upstream_dc=1",
+        "--set",
+        "fsi.downstream_dc=2",
+        "--set",
+        "fsi.fluid.cells=[24,24,38]",
+        "--set",
+        "fsi.fluid.stretch={ ratio = 1.1, uniform_cells = [24, 24, 38], cells_below = [0, 0, 0] }",
+        "--set",
+        "coeffs.t_end_s=0.06",
+        "--set",
+        "coeffs.average_from_s=0.03",
+        "--set",
+        "coeffs.window_s=0.03",
+        "--set",
+        "fsi.canopy_snapshots=1",
+        "--set",
+        "fsi.fluid_snapshots=0",
+    ];
+    args.extend_from_slice(extra);
+    let o = run(&args);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    summary(&out)
+}
+
+#[test]
+fn a_rigid_cube_is_mirror_symmetric_and_its_table_flies() {
+    let d = tmp("mirror");
+    let mesh = d.join("cube.msh");
+    std::fs::write(&mesh, write_gmsh(&cube(0.3, [0.0; 3]))).unwrap();
+    let s = coarse_body_run(&d, &mesh, "coeffs.alpha_deg=[-10,0,10]", &[]);
+    let (cx, cy, cm) = (column(&s, "cx"), column(&s, "cy"), column(&s, "cm"));
+    eprintln!("cx {cx:?} cy {cy:?} cm {cm:?}");
+    assert_eq!(s["body"]["triangles"], 108);
+    // The cube, the grid and the interface are mirror-symmetric about x = 0: C_x even, C_y and
+    // C_m odd in alpha, to round-off.
+    assert!((cx[0] - cx[2]).abs() < 1e-9 * cx[1], "C_x {cx:?}");
+    assert!((cy[0] + cy[2]).abs() < 1e-9 * cy[2].abs(), "C_y {cy:?}");
+    assert!(
+        (cm[0] + cm[2]).abs() < 1e-9 * cm[2].abs().max(1e-3),
+        "C_m {cm:?}"
+    );
+    assert!(cy[1].abs() < 1e-9 * cy[2].abs(), "C_y(0) {cy:?}");
+    // Drag along the travel: C_x > 0; the cross flow pushes back: C_y > 0 at 10 deg.
+    assert!(cx[1] > 0.0 && cy[2] > 0.0, "{cx:?} {cy:?}");
+    // The payload table: angles 0 and 10, -10 mirrored in, odd columns 0 at 0.
+    let table = d.join("run/payload-coefficients.csv");
+    let text = std::fs::read_to_string(&table).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 2, "{text}");
+    assert_eq!(rows[0], vec![0.0, cx[1], 0.0, 0.0]);
+    assert!((rows[1][2] - 0.5 * (cy[2] - cy[0])).abs() < 1e-12, "{text}");
+    assert!(!d.join("run/canopy-coefficients.csv").exists());
+    assert!(d.join("run/vtk/body_0000.vtu").exists());
+    // `drop` flies it as the payload table.
+    let drop = d.join("drop");
+    let o = run(&[
+        "drop",
+        "--quiet",
+        "--out",
+        drop.to_str().unwrap(),
+        "--set",
+        "flight.initial.altitude_m=120",
+        "--set",
+        &format!("flight.payload_table=\"{}\"", table.display()),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// The moment is about the mesh origin: the same cube with its centre `h` above the origin
+/// (the box follows the mesh, so the flow is the same to round-off) has the same forces and
+/// `M_y' = M_y + h F_x`, i.e. `C_m' = C_m - (h / L) C_y`.
+#[test]
+fn the_moment_is_taken_about_the_mesh_origin() {
+    let d = tmp("origin");
+    let (a, b) = (d.join("a.vtu"), d.join("b.msh"));
+    let h = 0.2;
+    let c0 = cube(0.3, [0.0; 3]);
+    std::fs::write(&a, write_vtu(&c0, &c0.nodes, &[], &[])).unwrap();
+    std::fs::write(&b, write_gmsh(&cube(0.3, [0.0, 0.0, h]))).unwrap();
+    let sa = coarse_body_run(&d.join("a"), &a, "coeffs.alpha_deg=[20]", &[]);
+    let sb = coarse_body_run(&d.join("b"), &b, "coeffs.alpha_deg=[20]", &[]);
+    let g = |s: &serde_json::Value, k: &str| column(s, k)[0];
+    eprintln!("a {sa} b {sb}");
+    let close = |x: f64, y: f64, tol: f64| (x - y).abs() <= tol * x.abs().max(y.abs());
+    assert!(close(g(&sa, "cx"), g(&sb, "cx"), 1e-6));
+    assert!(close(g(&sa, "cy"), g(&sb, "cy"), 1e-6));
+    let want = g(&sa, "cm") - h / 0.3 * g(&sa, "cy");
+    assert!(
+        (g(&sb, "cm") - want).abs() < 1e-6 * g(&sa, "cy").abs(),
+        "{} vs {want}",
+        g(&sb, "cm")
+    );
+    // The lever arm is not small: a moment about the wrong point would fail the above.
+    assert!((h / 0.3 * g(&sa, "cy")).abs() > 0.05);
+}
+
+fn expect_bad(set: &str, needle: &str) {
+    let d = tmp(&format!("bad-{}", needle.len()));
+    let out = d.join("run");
+    let o = run(&[
+        "coeffs",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        set,
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains(needle), "expected `{needle}` in {err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!out.exists());
+}
+
+fn body_set(mesh: &Path, area: f64) -> String {
+    format!(
+        "coeffs.body={{ mesh = \"{}\", reference_area_m2 = {area}, reference_length_m = 0.3 }}",
+        mesh.display()
+    )
+}
+
+#[test]
+fn bad_body_inputs_exit_2_naming_the_key_or_line() {
+    let d = tmp("bad");
+    // Missing file.
+    expect_bad(&body_set(&d.join("none.msh"), 0.09), "coeffs.body.mesh");
+    // Unknown extension.
+    let stl = d.join("cube.stl");
+    std::fs::write(&stl, "solid x\nendsolid x\n").unwrap();
+    expect_bad(&body_set(&stl, 0.09), "expected a Gmsh `.msh`, VTK `.vtu`");
+    // No triangles: a mesh of one line element.
+    let mut lines = Mesh::default();
+    lines.nodes.push([0.0, 0.0, 0.0]);
+    lines.nodes.push([0.0, 0.0, 1.0]);
+    lines.segments.push([0, 1]);
+    lines.segment_part.push(0);
+    let l = d.join("lines.vtu");
+    std::fs::write(&l, write_vtu(&lines, &lines.nodes, &[], &[])).unwrap();
+    expect_bad(&body_set(&l, 0.09), "has no triangles");
+    // A zero-area triangle, named by its line.
+    let mut flat = cube(0.3, [0.0; 3]);
+    let t = flat.triangles[5];
+    flat.nodes.set(t[2] as usize, flat.nodes.get(t[0] as usize));
+    let z = d.join("zero.vtu");
+    std::fs::write(&z, write_vtu(&flat, &flat.nodes, &[], &[])).unwrap();
+    expect_bad(&body_set(&z, 0.09), &format!("{}:", z.display()));
+    // A bad reference area; the penalty method.
+    let ok = d.join("ok.msh");
+    std::fs::write(&ok, write_gmsh(&cube(0.3, [0.0; 3]))).unwrap();
+    expect_bad(&body_set(&ok, -1.0), "coeffs.body.reference_area_m2");
+    let o = run(&[
+        "coeffs",
+        "--quiet",
+        "--out",
+        d.join("pen").to_str().unwrap(),
+        "--set",
+        &body_set(&ok, 0.09),
+        "--set",
+        "fsi.coupling.method=\"penalty\"",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("fsi.coupling.method"));
+}
