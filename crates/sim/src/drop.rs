@@ -546,7 +546,9 @@ impl<'a> FlightObserver<'a> {
         let Some(ck) = &mut self.checkpoints else {
             return Control::Continue;
         };
-        let pause = s.resume.is_some() && ck.stop_after_s.is_some_and(|t| s.t >= t - 1e-9);
+        // In the deployment phase (no resumable integration) the checkpoint says so and a
+        // resumed run flies again from release.
+        let pause = ck.stop_after_s.is_some_and(|t| s.t >= t - 1e-9);
         let periodic = s.resume.is_some() && ck.every_s > 0.0 && s.t >= ck.next_s - 1e-9;
         let stop = self.ctx.interrupted();
         if periodic {

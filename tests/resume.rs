@@ -1,0 +1,179 @@
+//! Checkpoints and `paradyn resume` (issue 12): a paused and resumed drop is bit-identical to
+//! an uninterrupted one (trajectory, summary, MCAP topics), in the 9DOF phase and in the
+//! deployment phase; a corrupted, truncated or foreign checkpoint, an edited config and a
+//! finished run are refused with exit 2, leaving the run's outputs untouched.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_paradyn"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("paradyn-resume-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn code(o: &Output) -> Option<i32> {
+    o.status.code()
+}
+
+/// summary.json without its wall time (which differs between any two runs).
+fn summary(dir: &Path) -> serde_json::Value {
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    v.as_object_mut().unwrap().remove("wall_time_s");
+    v
+}
+
+fn topic_csv(mcap: &Path, topic: &str) -> String {
+    let o = run(&["inspect", mcap.to_str().unwrap(), "--topic", topic, "--csv"]);
+    assert_eq!(code(&o), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8(o.stdout).unwrap()
+}
+
+/// Every file of a directory with its bytes.
+fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                std::fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect()
+}
+
+/// Run `drop` (with `extra` args) uninterrupted into `a`, paused at `pause_s` into `b` and
+/// resumed; the two must agree bit for bit.
+fn paused_and_resumed_equals_uninterrupted(name: &str, extra: &[&str], pause_s: &str) {
+    let d = tmp(name);
+    let (a, b) = (d.join("a"), d.join("b"));
+    let mut args = vec!["drop", "--quiet", "--out", a.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let o = run(&args);
+    assert_eq!(code(&o), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut args = vec![
+        "drop",
+        "--quiet",
+        "--out",
+        b.to_str().unwrap(),
+        "--stop-after",
+        pause_s,
+    ];
+    args.extend_from_slice(extra);
+    let o = run(&args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(code(&o), Some(130), "{err}");
+    assert!(err.contains("paradyn resume"), "{err}");
+    assert!(b.join("checkpoint.bin").is_file());
+    // The paused run's summary says it stopped.
+    assert_eq!(summary(&b)["stop_reason"]["reason"], "stopped");
+    let o = run(&["resume", b.to_str().unwrap(), "--quiet"]);
+    assert_eq!(code(&o), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(a.join("trajectory.csv")).unwrap(),
+        std::fs::read(b.join("trajectory.csv")).unwrap()
+    );
+    assert_eq!(summary(&a), summary(&b));
+    assert_eq!(summary(&b)["stop_reason"]["reason"], "landed");
+    for topic in ["/flight/state", "/flight/aero", "/tf"] {
+        assert_eq!(
+            topic_csv(&a.join("run.mcap"), topic),
+            topic_csv(&b.join("run.mcap"), topic),
+            "{topic}"
+        );
+    }
+    // A finished run keeps no checkpoint, nor the record it was rebuilt from.
+    assert!(!b.join("checkpoint.bin").exists());
+    assert!(!b.join("run.mcap.resume").exists());
+}
+
+#[test]
+fn a_paused_table_drop_resumes_bit_identically() {
+    paused_and_resumed_equals_uninterrupted(
+        "table",
+        &["--set", "output.checkpoint_interval_s=7"],
+        "40",
+    );
+}
+
+#[test]
+fn an_aircraft_release_resumes_bit_identically_in_both_phases() {
+    let cfg = ["--config", "solver-configs/paper-aircraft-release.toml"];
+    // In the 9DOF phase, and in the deployment phase (flown again from release).
+    paused_and_resumed_equals_uninterrupted("release-9dof", &cfg, "20");
+    paused_and_resumed_equals_uninterrupted("release-deploy", &cfg, "0.5");
+}
+
+#[test]
+fn bad_checkpoints_and_edited_configs_are_refused_with_exit_2() {
+    let d = tmp("bad");
+    let b = d.join("b");
+    let o = run(&[
+        "drop",
+        "--quiet",
+        "--out",
+        b.to_str().unwrap(),
+        "--stop-after",
+        "30",
+    ]);
+    assert_eq!(code(&o), Some(130));
+    let ck = b.join("checkpoint.bin");
+    let good = std::fs::read(&ck).unwrap();
+    let refused = |needle: &str| {
+        let before = contents(&b);
+        let o = run(&["resume", b.to_str().unwrap(), "--quiet"]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(code(&o), Some(2), "{err}");
+        assert!(err.contains(needle), "expected `{needle}` in {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert_eq!(before, contents(&b), "the outputs changed");
+    };
+    // A flipped byte in the payload.
+    let mut bad = good.clone();
+    let k = bad.len() - 100;
+    bad[k] ^= 0x55;
+    std::fs::write(&ck, &bad).unwrap();
+    refused("CRC mismatch");
+    // Truncated.
+    std::fs::write(&ck, &good[..good.len() / 2]).unwrap();
+    refused("truncated");
+    // Not a checkpoint.
+    std::fs::write(&ck, b"hello").unwrap();
+    refused("not a paradyn checkpoint");
+    // The config edited after the checkpoint.
+    std::fs::write(&ck, &good).unwrap();
+    let cfg = b.join("config.toml");
+    let text = std::fs::read_to_string(&cfg).unwrap();
+    std::fs::write(&cfg, text.replace("mass_kg = 100.0", "mass_kg = 120.0")).unwrap();
+    refused("config.toml has changed");
+    std::fs::write(&cfg, &text).unwrap();
+    // Restored, it resumes; then there is nothing left to resume.
+    let o = run(&["resume", b.to_str().unwrap(), "--quiet"]);
+    assert_eq!(code(&o), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    refused("no checkpoint");
+    // Not a run directory; a command that does not write checkpoints.
+    let o = run(&["resume", d.to_str().unwrap()]);
+    assert_eq!(code(&o), Some(2));
+    let o = run(&[
+        "mesh",
+        "--quiet",
+        "--out",
+        d.join("m").to_str().unwrap(),
+        "--stop-after",
+        "1",
+    ]);
+    assert_eq!(code(&o), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--stop-after"));
+}
