@@ -132,9 +132,11 @@ impl Progress for Bar {
     fn start(&self, label: &str, total: f64) {
         let pb = ProgressBar::new(total.max(1.0).round() as u64);
         pb.set_style(
-            ProgressStyle::with_template("{prefix:>8} [{bar:40}] {percent:>3}% {msg} ({elapsed})")
-                .unwrap()
-                .progress_chars("=> "),
+            ProgressStyle::with_template(
+                "{prefix:>8} [{bar:40}] {percent:>3}% {msg} ({elapsed}, about {eta} left)",
+            )
+            .unwrap()
+            .progress_chars("=> "),
         );
         pb.set_prefix(label.to_string());
         *self.0.lock().unwrap() = Some(pb);

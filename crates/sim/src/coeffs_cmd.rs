@@ -406,6 +406,7 @@ pub fn run_angle(
         ),
     };
     let mut samples = Samples::default();
+    let started = std::time::Instant::now();
     let mut steps = 0usize;
     let mut settled = false;
     // Settling is checked every quarter window.
@@ -456,6 +457,18 @@ pub fn run_angle(
         }
         if ctx.interrupted() {
             return Err(SimError::Interrupted);
+        }
+        if steps % 20 == 0 {
+            ctx.progress.update(
+                1e3 * (k as f64 * cp.t_end_s + now),
+                &format!(
+                    "alpha = {alpha_deg} deg ({} of {}), t = {now:.3} s, C_D {:.3}, {:.1} coupled steps/s",
+                    k + 1,
+                    cp.alpha_deg.len(),
+                    row.cd,
+                    steps as f64 / started.elapsed().as_secs_f64().max(1e-9)
+                ),
+            );
         }
         if settled {
             break;
@@ -591,12 +604,15 @@ impl Scenario for CoeffsScenario {
         let start = std::time::Instant::now();
         let mut rec = FsiRecorder::open(ctx, &loaded.resolved_toml, "history.csv")?;
         let n = cp.alpha_deg.len();
-        ctx.progress.start("coeffs", n as f64);
+        // Progress in simulated milliseconds over all angles.
+        ctx.progress.start("coeffs", 1e3 * n as f64 * cp.t_end_s);
         let mut results: Vec<AngleResult> = Vec::new();
         let mut failure: Option<SimError> = None;
         for (i, &a) in cp.alpha_deg.iter().enumerate() {
-            ctx.progress
-                .update(i as f64, &format!("alpha = {a} deg ({} of {n})", i + 1));
+            ctx.progress.update(
+                1e3 * i as f64 * cp.t_end_s,
+                &format!("alpha = {a} deg ({} of {n})", i + 1),
+            );
             let t0 = i as f64 * cp.t_end_s;
             match run_angle(cfg, &run.inputs, &run.model, a, ctx, &mut rec, t0, i) {
                 Ok(r) => {

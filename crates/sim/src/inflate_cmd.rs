@@ -172,6 +172,7 @@ pub fn run_inflation(
         rec.fluid_snapshot(ctx, &sys.fluid)?;
     }
     ctx.progress.start("inflate", 1000.0);
+    let started = std::time::Instant::now();
     let (mut k_canopy, mut k_fluid) = (1usize, 1usize);
     let mut rows: Vec<FsiRow> = Vec::new();
     let mut steps = 0usize;
@@ -208,9 +209,11 @@ pub fn run_inflation(
         ctx.progress.update(
             1000.0 * frac.min(1.0),
             &format!(
-                "t = {:.3} s, area {:.1} m2",
+                "t = {:.3} s, altitude {:.0} m, area {:.1} m2, {:.1} coupled steps/s",
                 sys.time_s(),
-                rows.last().map_or(0.0, |r| r.projected_area_m2)
+                sys.o_m[2],
+                rows.last().map_or(0.0, |r| r.projected_area_m2),
+                steps as f64 / started.elapsed().as_secs_f64().max(1e-9)
             ),
         );
         if failure.is_some() {
