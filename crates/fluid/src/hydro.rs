@@ -224,6 +224,8 @@ pub struct Fluid {
     diag: Option<Diagnostics>,
     /// Embedded walls ([`crate::walls`]).
     walls: Walls,
+    /// The sponge layer's rate profiles ([`crate::sponge`]).
+    sponge: crate::sponge::Profiles,
 }
 
 impl Fluid {
@@ -259,6 +261,10 @@ impl Fluid {
             slabs: vec![SlabStats::default(); ny.max(nz) + 2 * NGHOST],
             avx2: detect_avx2(),
         };
+        let sponge = params
+            .sponge
+            .map(|sp| crate::sponge::Profiles::new(&sp, &grid, &bc))
+            .unwrap_or_default();
         Ok(Self {
             params: params.clone(),
             bc,
@@ -269,6 +275,7 @@ impl Fluid {
             work,
             diag: None,
             walls: Walls::default(),
+            sponge,
         })
     }
 
@@ -509,7 +516,16 @@ impl Fluid {
         }
         let hancock = integ == Integrator::MusclHancock;
         let st = self.final_pass(dt, hancock, hancock, true);
-        self.diag = Some(Diagnostics {
+        if self.sponge.active() {
+            let gamma = self.params.gamma;
+            let amb = self.ambient.primitive();
+            let c = (gamma * amb[4] / amb[0]).sqrt();
+            let u_amb = crate::state::prim_to_cons(gamma, amb);
+            self.sponge
+                .apply(&self.grid, &mut self.state.u, u_amb, c, dt);
+        }
+        // With a sponge the checks pass summed the state before it: recompute on demand.
+        self.diag = (!self.sponge.active()).then_some(Diagnostics {
             mass_kg: st.sums[0],
             momentum_kgmps: [st.sums[1], st.sums[2], st.sums[3]],
             energy_j: st.sums[4],

@@ -40,6 +40,7 @@ pub mod params;
 pub mod problems;
 pub mod reconstruct;
 pub mod rsolvers;
+pub mod sponge;
 pub mod state;
 mod util;
 pub mod walls;
@@ -76,5 +77,6 @@ pub use problems::{
     lineout, run_problem, setup, Flow, Problem, ProblemAxis, ProblemConfig, RiemannState,
     RunReport, Setup,
 };
+pub use sponge::Sponge;
 pub use state::{cons_to_prim, prim_to_cons, Ambient, Diagnostics, Sample, Sources, State};
 pub use walls::{piston_pressure, Wall, WallFlux};

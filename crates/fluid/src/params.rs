@@ -238,6 +238,8 @@ pub struct Params {
     pub gravity_mps2: [f64; 3],
     /// Optional stretching towards the far field. Default none (uniform).
     pub stretch: Option<Stretch>,
+    /// Optional sponge layer inside the far-field faces ([`crate::sponge`]). Default none.
+    pub sponge: Option<crate::sponge::Sponge>,
 }
 
 impl Default for Params {
@@ -256,6 +258,7 @@ impl Default for Params {
             boundaries: None,
             gravity_mps2: [0.0; 3],
             stretch: None,
+            sponge: None,
         }
     }
 }
@@ -381,6 +384,9 @@ impl Params {
                     }
                 }
             }
+        }
+        if let Some(sp) = &self.sponge {
+            sp.validate()?;
         }
         Ok(())
     }
