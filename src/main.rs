@@ -87,6 +87,9 @@ enum Command {
         /// Write the topic as CSV to standard output.
         #[arg(long, requires = "topic")]
         csv: bool,
+        /// Accept a damaged file (CRC mismatch): report or export what can be read, exit 0.
+        #[arg(long)]
+        lenient: bool,
     },
 }
 
@@ -114,7 +117,12 @@ fn main() -> ExitCode {
         Command::Dispersion(c) => {
             run_scenario::<paradyn_sim::planning_cmd::DispersionScenario>("dispersion", &c)
         }
-        Command::Inspect { file, topic, csv } => inspect(&file, topic.as_deref(), csv),
+        Command::Inspect {
+            file,
+            topic,
+            csv,
+            lenient,
+        } => inspect(&file, topic.as_deref(), csv, lenient),
         Command::Resume {
             dir,
             quiet,
@@ -430,16 +438,39 @@ fn default_out_dir(command: &str) -> PathBuf {
     ))
 }
 
-fn inspect(file: &Path, topic: Option<&str>, csv: bool) -> u8 {
+/// `inspect`: a damaged file (CRC mismatch, or unreadable in a finished file) exits 2 unless
+/// `lenient`, after reporting what could be read; a file cut short by a killed run is a state,
+/// not an error (exit 0, with a warning on export).
+fn inspect(file: &Path, topic: Option<&str>, csv: bool, lenient: bool) -> u8 {
+    let name = file.display();
     match topic {
         Some(t) if csv => {
             let stdout = std::io::stdout();
-            match paradyn_record::mcap::export_topic_csv(file, t, &mut stdout.lock()) {
-                Ok(_) => 0,
+            match paradyn_record::mcap::export_topic_csv_lenient(file, t, &mut stdout.lock()) {
+                Ok((rows, None)) => {
+                    let _ = rows;
+                    0
+                }
+                Ok((rows, Some(why))) => {
+                    let corrupt = paradyn_record::mcap::is_corrupt(&why);
+                    if corrupt && !lenient {
+                        eprintln!(
+                            "error: {name}: {why}; the export stopped after {rows} rows \
+                             (--lenient accepts them)"
+                        );
+                        2
+                    } else if rows == 0 && !lenient {
+                        eprintln!("error: {name}: {why}; no rows could be read");
+                        2
+                    } else {
+                        eprintln!("warning: {name}: {why}; the export is partial ({rows} rows)");
+                        0
+                    }
+                }
                 // `inspect --topic T --csv | head`: the reader has what it wanted.
                 Err(e) if e.is_broken_pipe() => 0,
                 Err(e) => {
-                    eprintln!("error: {}: {e}", file.display());
+                    eprintln!("error: {name}: {e}");
                     2
                 }
             }
@@ -447,10 +478,18 @@ fn inspect(file: &Path, topic: Option<&str>, csv: bool) -> u8 {
         _ => match paradyn_record::mcap::inspect(file) {
             Ok(s) => {
                 println!("{s}");
-                0
+                if s.is_corrupt() && !lenient {
+                    eprintln!(
+                        "error: {name}: {} (--lenient accepts what could be read)",
+                        s.truncated.as_deref().unwrap_or("corrupt")
+                    );
+                    2
+                } else {
+                    0
+                }
             }
             Err(e) => {
-                eprintln!("error: {}: {e}", file.display());
+                eprintln!("error: {name}: {e}");
                 2
             }
         },

@@ -813,3 +813,46 @@ fn oversized_grids_are_refused_before_allocating() {
         "fsi.fluid.cells: 8e9 cells",
     );
 }
+
+/// A flipped byte in an MCAP is "corrupt (CRC)" and exits 2 unless `--lenient`; a file cut
+/// short (a killed run) is a state: `inspect` exits 0, `--csv` exports the rows before the end
+/// with a warning (issue 13).
+#[test]
+fn inspect_tells_a_corrupt_record_from_a_truncated_one() {
+    let d = tmp("inspect-damage");
+    let r = d.join("run");
+    assert!(run(&["drop", "--quiet", "--out", r.to_str().unwrap()])
+        .status
+        .success());
+    let good = std::fs::read(r.join("run.mcap")).unwrap();
+    let mut flipped = good.clone();
+    let k = good.len() / 3;
+    flipped[k] ^= 0x40;
+    let (flip, cut) = (d.join("flip.mcap"), d.join("cut.mcap"));
+    std::fs::write(&flip, &flipped).unwrap();
+    std::fs::write(&cut, &good[..good.len() / 2]).unwrap();
+    let inspect = |f: &Path, extra: &[&str]| {
+        let mut a = vec!["inspect", f.to_str().unwrap()];
+        a.extend_from_slice(extra);
+        run(&a)
+    };
+    let csv = ["--topic", "/flight/state", "--csv"];
+    let o = inspect(&flip, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("state: corrupt"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("CRC") && err.contains("--lenient"), "{err}");
+    assert_eq!(inspect(&flip, &["--lenient"]).status.code(), Some(0));
+    let o = inspect(&flip, &csv);
+    assert_eq!(o.status.code(), Some(2));
+    let o = inspect(&flip, &[&csv[..], &["--lenient"]].concat());
+    assert_eq!(o.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("partial"));
+    let o = inspect(&cut, &[]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("state: truncated"));
+    let o = inspect(&cut, &csv);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("partial"));
+    assert!(o.stdout.len() > 1000);
+}

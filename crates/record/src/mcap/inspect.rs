@@ -44,6 +44,12 @@ pub struct Summary {
 }
 
 impl Summary {
+    /// The file is damaged (a CRC mismatch, or an unreadable record in a finished file), not
+    /// merely cut short by a killed run.
+    pub fn is_corrupt(&self) -> bool {
+        self.truncated.as_deref().is_some_and(is_corrupt)
+    }
+
     /// Names of the metadata records.
     pub fn metadata_names(&self) -> Vec<&str> {
         self.metadata.iter().map(|(n, _)| n.as_str()).collect()
@@ -68,6 +74,7 @@ impl std::fmt::Display for Summary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(f, "file: {}", self.path.display())?;
         let state = match (&self.truncated, self.finished) {
+            (Some(why), _) if is_corrupt(why) => why.clone(),
             (Some(why), _) => format!("truncated ({why})"),
             (None, true) => "finished (summary, indexes, CRCs)".to_string(),
             (None, false) => "not finished (no summary section)".to_string(),
@@ -131,10 +138,35 @@ fn walk<'a>(
         match record {
             Ok(Record::DataEnd(_)) => return Ok((finished, None)),
             Ok(r) => visit(r)?,
-            Err(e) => return Ok((finished, Some(e.to_string()))),
+            Err(e) => {
+                // A CRC mismatch is damage; so is any error in a file that was finished (it
+                // cannot have been cut short by a killed run).
+                let crc = matches!(
+                    e,
+                    ::mcap::McapError::BadChunkCrc { .. }
+                        | ::mcap::McapError::BadDataCrc { .. }
+                        | ::mcap::McapError::BadAttachmentCrc { .. }
+                        | ::mcap::McapError::BadSummaryCrc { .. }
+                );
+                let why = if crc || finished {
+                    format!("{CORRUPT}: {e}")
+                } else {
+                    e.to_string()
+                };
+                return Ok((finished, Some(why)));
+            }
         }
     }
     Ok((finished, None))
+}
+
+/// How [`walk`] starts the reason of a damaged (not merely cut short) file.
+const CORRUPT: &str = "corrupt";
+
+/// Whether a reason from [`walk`] is damage (a CRC mismatch, or an unreadable record in a
+/// finished file) rather than the end of a file cut short.
+pub fn is_corrupt(reason: &str) -> bool {
+    reason.starts_with(CORRUPT)
 }
 
 /// One message of an MCAP file: its channel's topic, log time and data.
@@ -389,7 +421,28 @@ fn flatten(prefix: &str, v: &Json, out: &mut Vec<(String, String)>) {
 /// flattened JSON field. The header comes from the first message; a later message's field
 /// missing from it is left empty and fields not in the header are dropped. Returns the number
 /// of rows written. An unknown topic is [`Error::UnknownTopic`], listing the topics present.
+///
+/// A damaged file ([`is_corrupt`]) is an error (after the rows before the damage were written);
+/// so is a file cut short before any row. [`export_topic_csv_lenient`] accepts both.
 pub fn export_topic_csv(path: impl AsRef<Path>, topic: &str, out: impl Write) -> Result<u64> {
+    let path = path.as_ref();
+    let (rows, damage) = export_topic_csv_lenient(path, topic, out)?;
+    match damage {
+        Some(why) if rows == 0 || is_corrupt(&why) => Err(Error::NotMcap {
+            path: path.to_path_buf(),
+            reason: format!("{why} (after {rows} rows)"),
+        }),
+        _ => Ok(rows),
+    }
+}
+
+/// [`export_topic_csv`] that writes what can be read of a damaged or truncated file and
+/// returns, with the row count, why the file could not be read to its end.
+pub fn export_topic_csv_lenient(
+    path: impl AsRef<Path>,
+    topic: &str,
+    out: impl Write,
+) -> Result<(u64, Option<String>)> {
     let path = path.as_ref();
     let bytes = read_file(path)?;
     let mut out = std::io::BufWriter::new(out);
@@ -450,15 +503,6 @@ pub fn export_topic_csv(path: impl AsRef<Path>, topic: &str, out: impl Write) ->
             },
         });
     }
-    if let Some(why) = truncated {
-        // Rows before the damage are written; say that the export is partial.
-        if rows == 0 {
-            return Err(Error::NotMcap {
-                path: path.to_path_buf(),
-                reason: why,
-            });
-        }
-    }
     out.flush()?;
-    Ok(rows)
+    Ok((rows, truncated))
 }

@@ -21,7 +21,8 @@ pub mod foxglove;
 mod inspect;
 
 pub use inspect::{
-    export_topic_csv, inspect, read_attachment, read_metadata, ChannelSummary, Summary,
+    export_topic_csv, export_topic_csv_lenient, inspect, is_corrupt, read_attachment,
+    read_metadata, ChannelSummary, Summary,
 };
 
 use crate::{Error, Result};
