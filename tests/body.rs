@@ -244,3 +244,56 @@ fn bad_body_inputs_exit_2_naming_the_key_or_line() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("fsi.coupling.method"));
 }
+
+/// The air inside a closed body starts moving with it: the payload's 1.2 m interior left at
+/// rest in the world would be struck at 30 m/s and ring at `rho c V` = 11 kPa, a force
+/// oscillating by +-1000 N (+-30 in C_D) against a drag of 45 N, hardly damped.
+#[test]
+fn the_air_inside_a_closed_body_does_not_slosh() {
+    let d = tmp("slosh");
+    let out = d.join("run");
+    let o = run(&[
+        "coeffs",
+        "--config",
+        "solver-configs/payload-coeffs.toml",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "coeffs.alpha_deg=[0]",
+        "--set",
+        "coeffs.t_end_s=0.03",
+        "--set",
+        "coeffs.average_from_s=0.01",
+        "--set",
+        "coeffs.window_s=0.02",
+        "--set",
+        "fsi.fluid.cells=[30,30,50]",
+        "--set",
+        "fsi.fluid.stretch={ ratio = 1.12, uniform_cells = [10, 10, 30], cells_below = [10, 10, 6] }",
+        "--set",
+        "fsi.canopy_snapshots=0",
+        "--set",
+        "fsi.fluid_snapshots=0",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let coef = std::fs::read_to_string(out.join("coefficients.csv")).unwrap();
+    let head: Vec<&str> = coef.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let row: Vec<f64> = coef
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let (cd, sd) = (row[col("cd")], row[col("cd_std")]);
+    eprintln!("payload, coarse: C_D {cd} std {sd}");
+    // The std left is the starting transient's trend (measured 0.07 C_D); sloshing is 10 C_D.
+    assert!(cd > 0.5 && sd < 0.25 * cd, "C_D {cd}, std {sd}");
+}

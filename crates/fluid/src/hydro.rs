@@ -646,6 +646,58 @@ impl Fluid {
         &self.walls.list
     }
 
+    /// The cells that the walls set by [`Fluid::set_walls`] enclose: those not reached from
+    /// the domain's boundary cells through open faces (flat interior indices, increasing). A
+    /// closed surface's inside; empty for an open one.
+    pub fn enclosed_cells(&self) -> Vec<usize> {
+        let g = &self.grid;
+        let [nx, ny, nz] = g.dims();
+        let n = g.n_cells();
+        let stride = [1, nx, nx * ny];
+        let mut blocked: [Vec<bool>; 3] = std::array::from_fn(|_| Vec::new());
+        for w in &self.walls.list {
+            let d = w.axis as usize;
+            if blocked[d].is_empty() {
+                blocked[d] = vec![false; n];
+            }
+            let [i, j, k] = w.left.map(|v| v as usize);
+            blocked[d][g.idx(i, j, k)] = true;
+        }
+        let open = |d: usize, left: usize| blocked[d].is_empty() || !blocked[d][left];
+        let mut seen = vec![false; n];
+        let mut stack = Vec::new();
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let edge =
+                        i == 0 || j == 0 || k == 0 || i + 1 == nx || j + 1 == ny || k + 1 == nz;
+                    if edge {
+                        let c = g.idx(i, j, k);
+                        seen[c] = true;
+                        stack.push(c);
+                    }
+                }
+            }
+        }
+        while let Some(c) = stack.pop() {
+            let ijk = g.ijk(c);
+            for d in 0..3 {
+                let dim = [nx, ny, nz][d];
+                // The neighbour above across the face `c` is left of, and below across the
+                // face left of `c`.
+                if ijk[d] + 1 < dim && open(d, c) && !seen[c + stride[d]] {
+                    seen[c + stride[d]] = true;
+                    stack.push(c + stride[d]);
+                }
+                if ijk[d] > 0 && open(d, c - stride[d]) && !seen[c - stride[d]] {
+                    seen[c - stride[d]] = true;
+                    stack.push(c - stride[d]);
+                }
+            }
+        }
+        (0..n).filter(|&c| !seen[c]).collect()
+    }
+
     /// What each wall did in the last step (same order as [`Fluid::walls`]).
     pub fn wall_fluxes(&self) -> &[WallFlux] {
         &self.walls.out

@@ -174,7 +174,7 @@ impl BodyTunnel {
             st.vz[i] = v_mps[2];
         }
         let n = st.len();
-        Ok(Self {
+        let mut t = Self {
             fluid,
             mesh: body.mesh.clone(),
             st,
@@ -186,7 +186,37 @@ impl BodyTunnel {
             alpha_deg,
             area_m2: body.reference_area_m2,
             length_m: body.reference_length_m,
-        })
+        };
+        t.co_moving_inside();
+        Ok(t)
+    }
+
+    /// Start the air enclosed by a closed body moving with it (ambient density and pressure):
+    /// air trapped at rest in the world would be struck by the walls at the body's speed and
+    /// slosh inside it with pressures of `rho c V` (11 kPa at 30 m/s), weakly damped, a force
+    /// oscillation 20 times the drag of a payload. The grid moves with the body, so this air
+    /// stays at rest against the walls. Nothing changes for an open surface.
+    fn co_moving_inside(&mut self) {
+        let tris = &self.mesh.triangles;
+        let st = &self.st;
+        self.geom.update(tris, &st.x, &st.y, &st.z);
+        self.emb.block(
+            &mut self.fluid,
+            tris,
+            &Points::from_state(st, &self.geom),
+            self.v_mps,
+        );
+        let inside = self.fluid.enclosed_cells();
+        let gamma = self.fluid.params().gamma;
+        let amb = self.fluid.ambient();
+        let v = self.v_mps;
+        let u = paradyn_fluid::prim_to_cons(gamma, [amb.rho, v[0], v[1], v[2], amb.p]);
+        let state = self.fluid.state_mut();
+        for c in inside {
+            for (uv, x) in state.u.iter_mut().zip(u) {
+                uv[c] = x;
+            }
+        }
     }
 
     /// Time, s.
