@@ -205,6 +205,15 @@ fn check_stop_after(command: &str, stop_after: Option<f64>) -> Result<(), u8> {
     Ok(())
 }
 
+/// Load and validate the config, read the scenario's inputs; `Err(exit code)` on bad input.
+fn load_and_prepare<S: Scenario>(
+    src: &ConfigSource,
+) -> Result<(paradyn_sim::Loaded<S::Config>, S::Prepared), u8> {
+    let loaded = config::load::<S::Config>(src).map_err(|e| input_error(&e))?;
+    let prepared = S::prepare(&loaded).map_err(|e| input_error(&e))?;
+    Ok((loaded, prepared))
+}
+
 fn run_scenario<S: Scenario>(command: &str, c: &Common) -> u8 {
     if let Err(code) = set_threads(c.threads).and_then(|()| check_stop_after(command, c.stop_after))
     {
@@ -214,13 +223,9 @@ fn run_scenario<S: Scenario>(command: &str, c: &Common) -> u8 {
         file: c.config.clone(),
         sets: c.sets.clone(),
     };
-    let loaded = match config::load::<S::Config>(&src) {
-        Ok(l) => l,
-        Err(e) => return input_error(&e),
-    };
-    let prepared = match S::prepare(&loaded) {
-        Ok(p) => p,
-        Err(e) => return input_error(&e),
+    let (loaded, prepared) = match load_and_prepare::<S>(&src) {
+        Ok(x) => x,
+        Err(code) => return code,
     };
     let out_dir = c.out.clone().unwrap_or_else(|| default_out_dir(command));
     let _lock = match open_out_dir(&out_dir, c.force) {
@@ -291,13 +296,9 @@ fn resume_as<S: Scenario>(
         file: Some(dir.join("config.toml")),
         sets: Vec::new(),
     };
-    let loaded = match config::load::<S::Config>(&src) {
-        Ok(l) => l,
-        Err(e) => return input_error(&e),
-    };
-    let prepared = match S::prepare(&loaded) {
-        Ok(p) => p,
-        Err(e) => return input_error(&e),
+    let (loaded, prepared) = match load_and_prepare::<S>(&src) {
+        Ok(x) => x,
+        Err(code) => return code,
     };
     execute::<S>(
         prepared,

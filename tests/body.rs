@@ -2,29 +2,16 @@
 //! inputs refused, the moment taken about the mesh origin, exact mirror symmetry, the payload
 //! table accepted by `drop`, and a cube's drag against Hoerner's.
 
+mod common;
+use common::run;
+use common::summary;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use paradyn_canopy::io::{write_gmsh, write_vtu};
 use paradyn_canopy::{box_body, Mesh};
 
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_paradyn"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("paradyn-body-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn summary(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+    common::tmp("body", name)
 }
 
 fn column(s: &serde_json::Value, k: &str) -> Vec<f64> {
@@ -86,12 +73,7 @@ fn coarse_body_run(dir: &Path, mesh: &Path, alpha: &str, extra: &[&str]) -> serd
     ];
     args.extend_from_slice(extra);
     let o = run(&args);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    common::ok(&o);
     summary(&out)
 }
 
@@ -141,12 +123,7 @@ fn a_rigid_cube_is_mirror_symmetric_and_its_table_flies() {
         "--set",
         &format!("flight.payload_table=\"{}\"", table.display()),
     ]);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    common::ok(&o);
 }
 
 /// The moment is about the mesh origin: the same cube with its centre `h` above the origin
@@ -276,12 +253,7 @@ fn the_air_inside_a_closed_body_does_not_slosh() {
         "--set",
         "fsi.fluid_snapshots=0",
     ]);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    common::ok(&o);
     let coef = std::fs::read_to_string(out.join("coefficients.csv")).unwrap();
     let head: Vec<&str> = coef.lines().next().unwrap().split(',').collect();
     let col = |name: &str| head.iter().position(|h| *h == name).unwrap();

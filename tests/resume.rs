@@ -3,23 +3,14 @@
 //! deployment phase; a corrupted, truncated or foreign checkpoint, an edited config and a
 //! finished run are refused with exit 2, leaving the run's outputs untouched.
 
+mod common;
+use common::run;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_paradyn"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use std::process::Output;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("paradyn-resume-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::tmp("resume", name)
 }
 
 fn code(o: &Output) -> Option<i32> {
@@ -36,7 +27,7 @@ fn summary(dir: &Path) -> serde_json::Value {
 
 fn topic_csv(mcap: &Path, topic: &str) -> String {
     let o = run(&["inspect", mcap.to_str().unwrap(), "--topic", topic, "--csv"]);
-    assert_eq!(code(&o), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    common::ok(&o);
     String::from_utf8(o.stdout).unwrap()
 }
 
@@ -62,7 +53,7 @@ fn paused_and_resumed_equals_uninterrupted(name: &str, extra: &[&str], pause_s: 
     let mut args = vec!["drop", "--quiet", "--out", a.to_str().unwrap()];
     args.extend_from_slice(extra);
     let o = run(&args);
-    assert_eq!(code(&o), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    common::ok(&o);
     let mut args = vec![
         "drop",
         "--quiet",
@@ -80,7 +71,7 @@ fn paused_and_resumed_equals_uninterrupted(name: &str, extra: &[&str], pause_s: 
     // The paused run's summary says it stopped.
     assert_eq!(summary(&b)["stop_reason"]["reason"], "stopped");
     let o = run(&["resume", b.to_str().unwrap(), "--quiet"]);
-    assert_eq!(code(&o), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    common::ok(&o);
     assert_eq!(
         std::fs::read(a.join("trajectory.csv")).unwrap(),
         std::fs::read(b.join("trajectory.csv")).unwrap()
@@ -161,7 +152,7 @@ fn bad_checkpoints_and_edited_configs_are_refused_with_exit_2() {
     std::fs::write(&cfg, &text).unwrap();
     // Restored, it resumes; then there is nothing left to resume.
     let o = run(&["resume", b.to_str().unwrap(), "--quiet"]);
-    assert_eq!(code(&o), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    common::ok(&o);
     refused("no checkpoint");
     // Not a run directory; a command that does not write checkpoints.
     let o = run(&["resume", d.to_str().unwrap()]);

@@ -191,12 +191,8 @@ impl BodyTunnel {
         Ok(t)
     }
 
-    /// Start the air enclosed by a closed body moving with it (ambient density and pressure):
-    /// air trapped at rest in the world would be struck by the walls at the body's speed and
-    /// slosh inside it with pressures of `rho c V` (11 kPa at 30 m/s), weakly damped, a force
-    /// oscillation 20 times the drag of a payload. The grid moves with the body, so this air
-    /// stays at rest against the walls. Nothing changes for an open surface.
-    fn co_moving_inside(&mut self) {
+    /// Block the fluid faces the surface crosses, the walls moving with the body.
+    fn block(&mut self) {
         let tris = &self.mesh.triangles;
         let st = &self.st;
         self.geom.update(tris, &st.x, &st.y, &st.z);
@@ -206,6 +202,15 @@ impl BodyTunnel {
             &Points::from_state(st, &self.geom),
             self.v_mps,
         );
+    }
+
+    /// Start the air enclosed by a closed body moving with it (ambient density and pressure):
+    /// air trapped at rest in the world would be struck by the walls at the body's speed and
+    /// slosh inside it with pressures of `rho c V` (11 kPa at 30 m/s), weakly damped, a force
+    /// oscillation 20 times the drag of a payload. The grid moves with the body, so this air
+    /// stays at rest against the walls. Nothing changes for an open surface.
+    fn co_moving_inside(&mut self) {
+        self.block();
         let inside = self.fluid.enclosed_cells();
         let gamma = self.fluid.params().gamma;
         let amb = self.fluid.ambient();
@@ -242,15 +247,8 @@ impl BodyTunnel {
     /// One coupled step of at most `dt_max` (s): block the faces the surface crosses, step
     /// the fluid with the grid at the body's velocity, take the walls' loads, move the body.
     pub fn step(&mut self, dt_max: f64) -> Result<FsiRow, String> {
+        self.block();
         let tris = &self.mesh.triangles;
-        let st = &self.st;
-        self.geom.update(tris, &st.x, &st.y, &st.z);
-        self.emb.block(
-            &mut self.fluid,
-            tris,
-            &Points::from_state(st, &self.geom),
-            self.v_mps,
-        );
         let fr = self.fluid.step_stable(self.v_mps, dt_max);
         if !fr.ok() {
             return Err(format!(
