@@ -45,10 +45,27 @@ fn shipped_tables_are_the_builtin_tables() {
 #[test]
 fn the_shipped_fsi_cases_parse_and_validate() {
     use paradyn_sim::Validate;
-    for name in ["fsi-coarse.toml", "fsi-refined.toml", "fsi-small-box.toml"] {
+    for name in [
+        "fsi-coarse.toml",
+        "fsi-refined.toml",
+        "fsi-small-box.toml",
+        "cube-coeffs.toml",
+        "payload-coeffs.toml",
+    ] {
         let text = std::fs::read_to_string(root().join("solver-configs").join(name)).unwrap();
         let c: Config = toml::from_str(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
         c.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_ne!(c, Config::default(), "{name} changes something");
     }
+}
+
+/// The FSI-derived payload table that ships (not the default) is a valid
+/// `flight.payload_table`, with its odd columns 0 at 0 deg.
+#[test]
+fn the_shipped_fsi_payload_table_parses() {
+    let name = "payload-finless-fsi.csv";
+    let text = std::fs::read_to_string(root().join("solver-configs").join(name)).unwrap();
+    let t = paradyn_flight::PayloadTable::parse_csv(&text, name).unwrap();
+    let c0 = t.eval(0.0);
+    assert!(c0.cx > 0.0 && c0.cy == 0.0 && c0.cm == 0.0);
 }
