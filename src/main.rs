@@ -227,6 +227,13 @@ fn run_scenario<S: Scenario>(command: &str, c: &Common) -> u8 {
         Ok(x) => x,
         Err(code) => return code,
     };
+    if c.stop_after.is_some() && !S::checkpoints(&loaded.config) {
+        eprintln!(
+            "error: --stop-after: this `{command}` configuration writes no checkpoints (a \
+             drop with drop.opening = \"fsi\" does not yet)"
+        );
+        return 2;
+    }
     let out_dir = c.out.clone().unwrap_or_else(|| default_out_dir(command));
     let _lock = match open_out_dir(&out_dir, c.force) {
         Ok(l) => l,

@@ -167,4 +167,19 @@ fn bad_checkpoints_and_edited_configs_are_refused_with_exit_2() {
     ]);
     assert_eq!(code(&o), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--stop-after"));
+    // A drop with the coupled opening does not checkpoint yet: refused before any output.
+    let fsi = d.join("fsi");
+    let o = run(&[
+        "drop",
+        "--quiet",
+        "--out",
+        fsi.to_str().unwrap(),
+        "--set",
+        "drop.opening=\"fsi\"",
+        "--stop-after",
+        "5",
+    ]);
+    assert_eq!(code(&o), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("drop.opening"));
+    assert!(!fsi.exists());
 }

@@ -811,6 +811,11 @@ impl Scenario for DropScenario {
         }
     }
 
+    /// The table drop checkpoints; the coupled opening does not yet (issue 12).
+    fn checkpoints(config: &Config) -> bool {
+        config.drop.opening == Opening::Table
+    }
+
     fn describe(s: &serde_json::Value) -> String {
         let f = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
         let pos = s["landing_position_m"].as_array().map(|a| {

@@ -24,6 +24,12 @@ pub trait Scenario {
         ctx: &RunContext,
     ) -> Result<serde_json::Value, SimError>;
 
+    /// Whether a run of this config writes checkpoints (and so can pause at `--stop-after`
+    /// and be resumed). Default: no.
+    fn checkpoints(_config: &Self::Config) -> bool {
+        false
+    }
+
     /// A few lines for a person at a terminal, from the summary.
     fn describe(summary: &serde_json::Value) -> String;
 }
