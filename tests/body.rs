@@ -155,21 +155,12 @@ fn the_moment_is_taken_about_the_mesh_origin() {
 }
 
 fn expect_bad(set: &str, needle: &str) {
-    let d = tmp(&format!("bad-{}", needle.len()));
-    let out = d.join("run");
-    let o = run(&[
+    common::expect_bad(
+        &tmp(&format!("bad-{}", needle.len())),
         "coeffs",
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-        "--set",
         set,
-    ]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains(needle), "expected `{needle}` in {err}");
-    assert_eq!(err.trim().lines().count(), 1, "{err}");
-    assert!(!out.exists());
+        needle,
+    );
 }
 
 fn body_set(mesh: &Path, area: f64) -> String {

@@ -156,20 +156,7 @@ fn coefficients_are_mirror_symmetric_and_feed_the_flight_model() {
 
 fn expect_bad(command: &str, set: &str, needle: &str) {
     let d = tmp(&format!("bad-{command}-{}", needle.replace('.', "-")));
-    let out = d.join("run");
-    let o = run(&[
-        command,
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-        "--set",
-        set,
-    ]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains(needle), "expected `{needle}` in {err}");
-    assert_eq!(err.trim().lines().count(), 1, "{err}");
-    assert!(!out.exists());
+    common::expect_bad(&d, command, set, needle);
 }
 
 #[test]

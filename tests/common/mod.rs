@@ -37,3 +37,22 @@ pub fn ok(o: &Output) {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// `paradyn COMMAND --set SET` into `dir/run` exits 2 with one line naming `needle`, and
+/// creates no output directory.
+pub fn expect_bad(dir: &Path, command: &str, set: &str, needle: &str) {
+    let out = dir.join("run");
+    let o = run(&[
+        command,
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        set,
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains(needle), "expected `{needle}` in {err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!out.exists());
+}

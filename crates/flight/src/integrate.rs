@@ -404,10 +404,9 @@ fn simulate_released<L: LoadModel, F: FnMut(&Sample) -> Control>(
     );
     match end {
         DeploymentEnd::Handover(s) => {
-            let mut run = Integration::start(model, settings, s);
+            let mut run = Integration::start(settings, s);
             run.deployment = Some(report);
-            run.fresh = true;
-            simulate_resumable(model, settings, run, &mut observer)
+            simulate_resumed(model, settings, run, &mut observer)
         }
         DeploymentEnd::Landed(s) => with_deployment(Outcome::at(s, StopReason::Landed), report),
         DeploymentEnd::Stopped(s, why) => with_deployment(
@@ -475,8 +474,7 @@ pub struct Integration {
 
 impl Integration {
     /// A run from `initial` (renormalised), not yet started.
-    fn start<L: LoadModel>(model: &Model<L>, settings: &RunSettings, initial: State) -> Self {
-        let _ = model;
+    fn start(settings: &RunSettings, initial: State) -> Self {
         let mut s = initial;
         s.renormalize();
         let ip = settings.integrator;
@@ -613,8 +611,8 @@ pub fn simulate_from<L: LoadModel, F: FnMut(&Sample) -> Control>(
     initial: State,
     mut observer: F,
 ) -> Outcome {
-    let run = Integration::start(model, settings, initial);
-    simulate_resumable(model, settings, run, &mut observer)
+    let run = Integration::start(settings, initial);
+    simulate_resumed(model, settings, run, &mut observer)
 }
 
 /// Continue a run from an [`Integration`] taken at a sample ([`Sample::resume`]) with the same
@@ -623,19 +621,10 @@ pub fn simulate_from<L: LoadModel, F: FnMut(&Sample) -> Control>(
 pub fn simulate_resumed<L: LoadModel, F: FnMut(&Sample) -> Control>(
     model: &Model<L>,
     settings: &RunSettings,
-    run: Integration,
+    mut run: Integration,
     mut observer: F,
 ) -> Outcome {
-    simulate_resumable(model, settings, run, &mut observer)
-}
-
-/// The 9DOF loop on `run` (see [`simulate_from`]).
-fn simulate_resumable<L: LoadModel, F: FnMut(&Sample) -> Control>(
-    model: &Model<L>,
-    settings: &RunSettings,
-    mut run: Integration,
-    observer: &mut F,
-) -> Outcome {
+    let observer = &mut observer;
     let ip = settings.integrator;
     let mut st = Stepper {
         model,
@@ -655,7 +644,6 @@ fn simulate_resumable<L: LoadModel, F: FnMut(&Sample) -> Control>(
         // Samples stay on the grid of multiples of sample_dt when the run starts late (after
         // a deployment phase or a coupled opening); the first is the initial state.
         run.n_sample = 1u64.max((run.state.t / sdt * (1.0 + 1e-12)).floor() as u64 + 1);
-        run.k1_valid = false;
         if run.report(model, observer, true) == Control::Stop {
             run.out.reason = StopReason::Stopped;
             return finish(run, st.evals);

@@ -63,8 +63,9 @@ pub struct Profiles {
 }
 
 impl Profiles {
-    /// The profiles of `sponge` on `grid` with the boundaries `bc` (far-field faces only; an
-    /// axis shorter than twice the layer is refused by [`Sponge::validate_on`]).
+    /// The profiles of `sponge` on `grid` with the boundaries `bc` (far-field faces only; on
+    /// an axis shorter than the layer the layer is the whole axis, and where the layers of
+    /// two faces overlap the larger rate holds).
     pub fn new(sponge: &Sponge, grid: &Grid, bc: &Boundaries) -> Self {
         let mut per_axis: [Vec<f64>; 3] = std::array::from_fn(|d| vec![0.0; grid.axes[d].n]);
         let mut active = false;

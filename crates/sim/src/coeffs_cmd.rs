@@ -233,16 +233,12 @@ impl Tunnel {
         if cfg.fsi.canopy_snapshots > 0 {
             match self {
                 Tunnel::Canopy { sys, .. } => rec.canopy_snapshot(ctx, sys)?,
-                Tunnel::Body(b) => {
-                    std::fs::create_dir_all(ctx.path("vtk"))
-                        .and_then(|_| {
-                            std::fs::write(
-                                ctx.path("vtk").join(format!("body_{k:04}.vtu")),
-                                b.surface_vtu(),
-                            )
-                        })
-                        .map_err(|e| SimError::Output(e.to_string()))?;
-                }
+                // `vtk/` exists: the recorder made it.
+                Tunnel::Body(b) => paradyn_record::rundir::write_atomic(
+                    &ctx.path("vtk").join(format!("body_{k:04}.vtu")),
+                    b.surface_vtu().as_bytes(),
+                )
+                .map_err(|e| SimError::Output(e.to_string()))?,
             }
         }
         if cfg.fsi.fluid_snapshots > 0 {

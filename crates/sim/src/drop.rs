@@ -484,6 +484,15 @@ struct Checkpoints<'a> {
     error: Option<SimError>,
 }
 
+impl Checkpoints<'_> {
+    /// Move the next periodic checkpoint past simulated time `t`.
+    fn schedule_after(&mut self, t: f64) {
+        while self.every_s > 0.0 && self.next_s <= t + 1e-9 {
+            self.next_s += self.every_s;
+        }
+    }
+}
+
 /// What a table drop's checkpoint holds (borrowed when written, owned when read: the same
 /// bincode).
 #[derive(Serialize)]
@@ -552,9 +561,7 @@ impl<'a> FlightObserver<'a> {
         let periodic = s.resume.is_some() && ck.every_s > 0.0 && s.t >= ck.next_s - 1e-9;
         let stop = self.ctx.interrupted();
         if periodic {
-            while ck.next_s <= s.t + 1e-9 {
-                ck.next_s += ck.every_s;
-            }
+            ck.schedule_after(s.t);
         }
         if pause {
             ck.paused = true;
@@ -760,10 +767,7 @@ impl Scenario for DropScenario {
                 obs.rows = ck.rows;
                 obs.n = ck.observed;
                 if let Some(c) = &mut obs.checkpoints {
-                    let every = c.every_s;
-                    while every > 0.0 && c.next_s <= integ.state.t + 1e-9 {
-                        c.next_s += every;
-                    }
+                    c.schedule_after(integ.state.t);
                 }
                 let settings = RunSettings::from_params(&inputs.flight);
                 simulate_resumed(&model, &settings, integ, |s| obs.observe(&mut rec, s))

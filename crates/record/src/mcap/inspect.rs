@@ -169,56 +169,44 @@ pub fn is_corrupt(reason: &str) -> bool {
     reason.starts_with(CORRUPT)
 }
 
-/// One message of an MCAP file: its channel's topic, log time and data.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RawMessage {
-    /// Topic of its channel.
-    pub topic: String,
-    /// Log time, ns.
-    pub log_time_ns: u64,
-    /// The message bytes.
-    pub data: Vec<u8>,
-}
-
-/// The first `n` messages of the MCAP file at `path`, in the order they were written (a file
-/// cut short by a killed run is read up to its last complete chunk). Fewer than `n` is
-/// [`Error::NotMcap`] naming how many there were.
-pub fn read_messages(path: impl AsRef<Path>, n: u64) -> Result<Vec<RawMessage>> {
-    let path = path.as_ref();
+/// Hand the first `n` messages of the MCAP file at `path` to `visit` (topic, log time,
+/// data), in the order they were written, without copying them (a file cut short by a
+/// killed run is read up to its last complete chunk). Fewer than `n` is [`Error::NotMcap`]
+/// naming how many there were.
+pub(crate) fn for_each_message(
+    path: &Path,
+    n: u64,
+    mut visit: impl FnMut(&str, u64, &[u8]) -> Result<()>,
+) -> Result<()> {
     let bytes = read_file(path)?;
     let mut topics: BTreeMap<u16, String> = BTreeMap::new();
-    let mut out = Vec::new();
+    let mut seen = 0u64;
     walk(path, &bytes, |record| {
         match record {
             Record::Channel(ch) => {
                 topics.insert(ch.id, ch.topic);
             }
-            Record::Message { header, data } if (out.len() as u64) < n => {
-                let topic =
-                    topics
-                        .get(&header.channel_id)
-                        .cloned()
-                        .ok_or_else(|| Error::NotMcap {
-                            path: path.to_path_buf(),
-                            reason: format!("message on unknown channel {}", header.channel_id),
-                        })?;
-                out.push(RawMessage {
-                    topic,
-                    log_time_ns: header.log_time,
-                    data: data.into_owned(),
-                });
+            Record::Message { header, data } if seen < n => {
+                let topic = topics
+                    .get(&header.channel_id)
+                    .ok_or_else(|| Error::NotMcap {
+                        path: path.to_path_buf(),
+                        reason: format!("message on unknown channel {}", header.channel_id),
+                    })?;
+                visit(topic, header.log_time, &data)?;
+                seen += 1;
             }
             _ => {}
         }
         Ok(())
     })?;
-    if (out.len() as u64) < n {
+    if seen < n {
         return Err(Error::NotMcap {
             path: path.to_path_buf(),
-            reason: format!("holds {} messages, {n} expected", out.len()),
+            reason: format!("holds {seen} messages, {n} expected"),
         });
     }
-    Ok(out)
+    Ok(())
 }
 
 /// Summarises the MCAP file at `path`. A missing file is [`Error::Io`]; a file that is not

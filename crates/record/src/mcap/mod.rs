@@ -226,17 +226,15 @@ impl McapRecorder {
     /// resumed run rebuilds its record up to its checkpoint, so the record has no gap and no
     /// duplicate. The per-channel sequence numbers come out as the first run wrote them.
     pub fn copy_messages(&mut self, from: &Path, n: u64) -> Result<()> {
-        for m in inspect::read_messages(from, n)? {
-            let Some(&id) = self.topics.get(&m.topic) else {
+        inspect::for_each_message(from, n, |topic, log_time_ns, data| {
+            let Some(&id) = self.topics.get(topic) else {
                 return Err(Error::InvalidInput(format!(
-                    "{}: topic `{}` has no channel in the new record",
-                    from.display(),
-                    m.topic
+                    "{}: topic `{topic}` has no channel in the new record",
+                    from.display()
                 )));
             };
-            self.write_json_bytes(ChannelId(id), m.log_time_ns, &m.data)?;
-        }
-        Ok(())
+            self.write_json_bytes(ChannelId(id), log_time_ns, data)
+        })
     }
 
     /// Writes a metadata record `name` with string entries (the config: name
