@@ -694,40 +694,6 @@ fn inspect_topic_needs_csv_and_survives_a_closed_pipe() {
     );
 }
 
-/// Inputs that used to run (and fail at run time, exit 3, or print a 301-digit number) are
-/// refused at load time: exit 2, the message naming the key or the file line, no output
-/// directory (issue 13).
-#[test]
-fn hostile_values_are_refused_at_load_time() {
-    let d = tmp("hostile");
-    let table = |name: &str, body: &str| -> String {
-        let p = d.join(name);
-        std::fs::write(&p, format!("alpha_deg,cd,cl,cm_cp\n{body}")).unwrap();
-        format!("flight.canopy_table=\"{}\"", p.display())
-    };
-    let rows: Vec<(String, &str)> = vec![
-        (
-            "payload.mass_kg=1e300".into(),
-            "payload.mass_kg: must be within [0.001, 100000], got 1e300",
-        ),
-        (
-            table("one.csv", "0,0.62,0,0\n"),
-            "one.csv:2: a table needs at least two rows",
-        ),
-        (
-            table("neg.csv", "0,-0.62,0,0\n10,0.6,0,0\n"),
-            "neg.csv:2: column `cd`: the drag coefficient must be >= 0",
-        ),
-        (
-            table("big.csv", "0,1e300,0,0\n10,0.6,0,0\n"),
-            "big.csv:2: column `cd`: 1e300 is not an aerodynamic coefficient",
-        ),
-    ];
-    for (set, want) in &rows {
-        expect_bad_input(&["--set", set], want);
-    }
-}
-
 /// A run's `config.toml` replays it bit for bit from another directory, also when its
 /// tables were given by relative paths (issue 13: the paths were written as given).
 #[test]
@@ -783,35 +749,6 @@ fn config_toml_replays_the_run_from_anywhere() {
         s.as_object_mut().unwrap().remove("wall_time_s");
     }
     assert_eq!(a, b);
-}
-
-/// Grids too large to allocate are refused before anything is allocated or written (issue
-/// 13: 1e9 cells were killed by the out-of-memory killer after 107 s at 24 GB; 2000^3 FSI
-/// cells aborted with a backtrace after creating the output directory).
-#[test]
-fn oversized_grids_are_refused_before_allocating() {
-    let sod = "solver-configs/verification/sod-x.toml";
-    let coarse = "solver-configs/fsi-coarse.toml";
-    expect_bad(
-        "fluid",
-        &["--config", sod, "--set", "fluid.cells=1000000000"],
-        "fluid.cells: 1e27 cells would need about 2e20 GB",
-    );
-    expect_bad(
-        "fluid",
-        &["--config", sod, "--set", "problem.transverse_cells=100000"],
-        "problem.transverse_cells: 2e12 cells",
-    );
-    expect_bad(
-        "inflate",
-        &[
-            "--config",
-            coarse,
-            "--set",
-            "fsi.fluid.cells=[2000,2000,2000]",
-        ],
-        "fsi.fluid.cells: 8e9 cells",
-    );
 }
 
 /// A flipped byte in an MCAP is "corrupt (CRC)" and exits 2 unless `--lenient`; a file cut

@@ -83,6 +83,19 @@ pub enum StopReason {
     },
 }
 
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Landed => write!(f, "the payload reached the ground"),
+            Self::MaxTime => write!(f, "the time limit was reached"),
+            Self::Stopped => write!(f, "the run was stopped"),
+            Self::NonFinite { t_s } => {
+                write!(f, "the state became non-finite after t = {t_s:.3} s")
+            }
+        }
+    }
+}
+
 /// Result of a run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Outcome {

@@ -175,7 +175,11 @@ impl TableLoads {
         }
         if let Some((a, r)) = worst {
             w.push(format!(
-                "flight.canopy_table: at {a:.0} deg the couple about the centre of pressure                  ({:.2} m from O) is {r:.2} times the drag's moment about O; the table implies a                  centre of pressure far from the canopy, and a couple that large can feed the                  swing (a restoring table has C_m about O near -C_D (l_cp/Dc) sin(alpha))",
+                "flight.canopy_table: at {a:.0} deg the couple about the centre of pressure \
+                 ({:.2} m from O) is {r:.2} times the drag's moment about O; the table implies \
+                 a centre of pressure far from the canopy, and a couple that large can feed \
+                 the swing (a restoring table has C_m about O near -C_D (l_cp/Dc) \
+                 sin(alpha))",
                 self.cp_distance
             ));
         }

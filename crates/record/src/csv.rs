@@ -69,14 +69,20 @@ pub struct CsvWriter<W: Write = BufWriter<File>> {
     columns: usize,
     path: PathBuf,
     line: String,
+    /// The file being written until [`finish`](Self::finish) renames it to `path`.
+    partial: Option<PathBuf>,
 }
 
 impl CsvWriter<BufWriter<File>> {
-    /// Creates `path` and writes the header line.
+    /// Starts `path`: the rows go to `path.partial` ([`crate::rundir::partial_path`]), which
+    /// [`finish`](Self::finish) renames to `path`, so `path` never holds half a table.
     pub fn create(path: impl AsRef<Path>, header: &[&str]) -> Result<Self> {
         let path = path.as_ref();
-        let file = File::create(path).map_err(Error::io(path))?;
-        Self::with_path(BufWriter::new(file), header, path.to_path_buf())
+        let partial = crate::rundir::partial_path(path);
+        let file = File::create(&partial).map_err(Error::io(&partial))?;
+        let mut w = Self::with_path(BufWriter::new(file), header, path.to_path_buf())?;
+        w.partial = Some(partial);
+        Ok(w)
     }
 }
 
@@ -99,6 +105,7 @@ impl<W: Write> CsvWriter<W> {
             columns: header.len(),
             path,
             line: String::new(),
+            partial: None,
         })
     }
 
@@ -144,9 +151,12 @@ impl<W: Write> CsvWriter<W> {
         write_record(&mut self.out, texts.iter().map(|s| s.as_ref())).map_err(Error::io(&self.path))
     }
 
-    /// Flushes and returns the writer.
+    /// Flushes, gives a file its final name, and returns the writer.
     pub fn finish(mut self) -> Result<W> {
         self.out.flush().map_err(Error::io(&self.path))?;
+        if let Some(partial) = self.partial.take() {
+            std::fs::rename(&partial, &self.path).map_err(Error::io(&self.path))?;
+        }
         Ok(self.out)
     }
 }
@@ -243,6 +253,29 @@ mod tests {
         for (a, b) in vals.iter().zip(&back) {
             assert_eq!(a.to_bits(), b.to_bits(), "{a:?} came back as {b:?}");
         }
+    }
+
+    /// A streamed table appears under its name only when finished (issue 13): a run killed
+    /// while writing leaves `NAME.partial`, never half a `NAME`.
+    #[test]
+    fn a_table_is_under_its_name_only_when_complete() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.csv");
+        std::fs::write(&path, "old,run\n1,2\n").unwrap();
+        let partial = crate::rundir::partial_path(&path);
+        let mut w = CsvWriter::create(&path, &["a"]).unwrap();
+        w.write_row(&[1.0]).unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "old,run\n1,2\n");
+        assert!(partial.exists());
+        w.finish().unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "a\n1.0\n");
+        assert!(!partial.exists());
+        // Dropped unfinished (an error path): the partial file stays, the name is untouched.
+        let mut w = CsvWriter::create(&path, &["b"]).unwrap();
+        w.write_row(&[2.0]).unwrap();
+        drop(w);
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "a\n1.0\n");
+        assert!(partial.exists());
     }
 
     #[test]

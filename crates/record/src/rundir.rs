@@ -70,6 +70,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     result
 }
 
+/// Where a streamed file (a CSV or MCAP written row by row) is written until it is complete:
+/// `NAME.partial` beside `path`. Its writer renames it to `path` when it finishes, so a file
+/// under its final name is always a whole one; a run killed outright leaves `NAME.partial`
+/// (which `paradyn resume` reads).
+pub fn partial_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".partial");
+    path.with_file_name(name)
+}
+
 /// A run's output directory.
 #[derive(Debug, Clone)]
 pub struct RunDir {

@@ -89,7 +89,7 @@ pub fn apply_set(table: &mut toml::Table, set: &str) -> Result<(), InputError> {
             format!(
                 "the --set value must be one line; `{}` continues after a line break \
                  (give each key its own --set)",
-                raw.lines().next().unwrap_or("")
+                shorten(raw.lines().next().unwrap_or(""))
             ),
         ));
     }
@@ -98,7 +98,22 @@ pub fn apply_set(table: &mut toml::Table, set: &str) -> Result<(), InputError> {
         Ok(_) => {
             return Err(InputError::new(
                 key,
-                format!("`{raw}` holds more than one value (give each key its own --set)"),
+                format!(
+                    "`{}` holds more than one value (give each key its own --set)",
+                    shorten(raw)
+                ),
+            ))
+        }
+        // A value written as a number, an array, a table or a quoted string must parse as
+        // one: `[1e400,0,0]` is an out-of-range number, not the string "[1e400,0,0]".
+        Err(e) if looks_like_toml_value(raw) => {
+            return Err(InputError::new(
+                key,
+                format!(
+                    "`{}` is not a valid TOML value: {}",
+                    shorten(raw),
+                    e.message().lines().next().unwrap_or("").trim()
+                ),
             ))
         }
         Err(_) => Value::String(raw.to_string()),
@@ -123,23 +138,97 @@ pub fn apply_set(table: &mut toml::Table, set: &str) -> Result<(), InputError> {
     Ok(())
 }
 
+/// A `--set` value meant as a TOML number, array, inline table or quoted string (not a bare
+/// word such as `rk4` or a path).
+fn looks_like_toml_value(raw: &str) -> bool {
+    let numeric = raw.starts_with(|c: char| c.is_ascii_digit() || c == '+' || c == '-')
+        && raw
+            .chars()
+            .all(|c| c.is_ascii_digit() || "+-._eE".contains(c));
+    numeric || raw.starts_with(['[', '{', '"', '\''])
+}
+
+/// Longest value echoed in a message, in characters.
+const ECHO_CHARS: usize = 80;
+
+/// `s`, or its start and its length when it is longer than [`ECHO_CHARS`] (a 100 KB value is
+/// not echoed in full).
+pub fn shorten(s: &str) -> String {
+    let n = s.chars().count();
+    if n <= ECHO_CHARS {
+        s.to_string()
+    } else {
+        let head: String = s.chars().take(ECHO_CHARS).collect();
+        format!("{head}... ({n} characters)")
+    }
+}
+
+/// Shorten every double-quoted run in a serde message (the echoed values).
+fn shorten_quoted(msg: &str) -> String {
+    let mut out = String::new();
+    let mut parts = msg.split('"');
+    if let Some(first) = parts.next() {
+        out.push_str(first);
+    }
+    for (i, p) in parts.enumerate() {
+        out.push('"');
+        out.push_str(&if i % 2 == 0 {
+            shorten(p)
+        } else {
+            p.to_string()
+        });
+    }
+    out
+}
+
 /// Deserialise a TOML table into `T`, reporting the dotted path of the first bad key.
 pub fn from_table<T: DeserializeOwned>(table: toml::Table) -> Result<T, InputError> {
-    let de = Value::Table(table);
+    let de = Value::Table(table.clone());
     serde_path_to_error::deserialize::<_, T>(de).map_err(|e| {
         let path = e.path().to_string();
         let key = if path == "." { String::new() } else { path };
         // toml appends "in `section`" on a second line: the key already says where.
         let msg = e.into_inner().to_string();
-        let msg = msg.lines().next().unwrap_or("").trim().to_string();
-        InputError::new(
-            if key.is_empty() {
-                "config".to_string()
-            } else {
-                key
-            },
-            msg,
-        )
+        let msg = shorten_quoted(msg.lines().next().unwrap_or("").trim());
+        let key = if key.is_empty() {
+            "config".to_string()
+        } else {
+            tagged_field::<T>(&table, &key, &msg).unwrap_or(key)
+        };
+        InputError::new(key, msg)
+    })
+}
+
+/// The field of the internally tagged enum table at `key` that makes the error `msg`: serde
+/// buffers such a table whole, so its path stops at the table. Each field is left out in
+/// turn; the one whose absence changes the error is named.
+fn tagged_field<T: DeserializeOwned>(table: &toml::Table, key: &str, msg: &str) -> Option<String> {
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut t = table.clone();
+    let Some(Value::Table(inner)) = lookup(&mut t, &parts) else {
+        return None;
+    };
+    if !TAG_KEYS.iter().any(|k| inner.contains_key(*k)) {
+        return None;
+    }
+    let fields: Vec<String> = inner
+        .keys()
+        .filter(|k| !TAG_KEYS.contains(&k.as_str()))
+        .cloned()
+        .collect();
+    fields.into_iter().find_map(|f| {
+        let mut t = table.clone();
+        if let Some(Value::Table(inner)) = lookup(&mut t, &parts) {
+            inner.remove(&f);
+        }
+        let changed = match serde_path_to_error::deserialize::<_, T>(Value::Table(t)) {
+            Ok(_) => true,
+            Err(e) => {
+                let m = e.into_inner().to_string();
+                shorten_quoted(m.lines().next().unwrap_or("").trim()) != msg
+            }
+        };
+        changed.then(|| format!("{key}.{f}"))
     })
 }
 
@@ -326,5 +415,31 @@ mod tests {
         apply_set(&mut t, "payload={ mass_kg = 3, v = [1, 2] }").unwrap();
         let top: Top = from_table(t).unwrap();
         assert_eq!(top.payload.v, vec![1.0, 2.0]);
+    }
+
+    #[test]
+    fn out_of_range_numbers_are_not_strings() {
+        let mut t = toml::Table::new();
+        let e = apply_set(&mut t, "wind.velocity_mps=[1e400,0,0]").unwrap_err();
+        assert_eq!(e.key, "wind.velocity_mps");
+        assert!(e.reason.contains("not a valid TOML value"), "{e}");
+        let e = apply_set(&mut t, "payload.mass_kg=1e400").unwrap_err();
+        assert_eq!(e.key, "payload.mass_kg");
+        // Bare words and paths stay strings.
+        apply_set(&mut t, "flight.integrator=rk4").unwrap();
+        apply_set(&mut t, "flight.canopy_table=./tables/2024-dgb.csv").unwrap();
+        apply_set(&mut t, "payload.name=2024-dgb.csv").unwrap();
+        assert_eq!(t["payload"]["name"].as_str(), Some("2024-dgb.csv"));
+    }
+
+    #[test]
+    fn long_values_are_not_echoed_in_full() {
+        let mut t = toml::Table::new();
+        let long = "a".repeat(100_000);
+        apply_set(&mut t, &format!("payload.mass_kg={long}")).unwrap();
+        let e = from_table::<Top>(t).unwrap_err();
+        assert_eq!(e.key, "payload.mass_kg");
+        assert!(e.reason.len() < 300, "{} characters", e.reason.len());
+        assert!(e.reason.contains("100000 characters"), "{e}");
     }
 }

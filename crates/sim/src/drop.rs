@@ -717,9 +717,16 @@ impl Scenario for DropScenario {
         };
         let mcap = ctx.path("run.mcap");
         let previous = ctx.path("run.mcap.resume");
+        // The paused or interrupted run's record: finished (`run.mcap`), or cut short by a
+        // kill (`run.mcap.partial`, flushed up to its last checkpoint).
+        let source = if mcap.exists() {
+            mcap.clone()
+        } else {
+            paradyn_record::rundir::partial_path(&mcap)
+        };
         if resumed.is_some() {
-            std::fs::rename(&mcap, &previous).map_err(|e| {
-                SimError::Output(format!("cannot move {} aside: {e}", mcap.display()))
+            std::fs::rename(&source, &previous).map_err(|e| {
+                SimError::Output(format!("cannot move {} aside: {e}", source.display()))
             })?;
         }
         let mut rec = McapRecorder::create(&mcap).map_err(out)?;
@@ -728,8 +735,12 @@ impl Scenario for DropScenario {
             Some(ck) => {
                 // The record up to the checkpoint, as the first run wrote it.
                 if let Err(e) = rec.copy_messages(&previous, ck.mcap_messages) {
+                    // Dropping finishes the new record as `run.mcap`: the old one goes back.
                     drop(rec);
-                    let _ = std::fs::rename(&previous, &mcap);
+                    if source != mcap {
+                        let _ = std::fs::remove_file(&mcap);
+                    }
+                    let _ = std::fs::rename(&previous, &source);
                     return Err(SimError::Output(format!("resume: {e}")));
                 }
                 let _ = std::fs::remove_file(&previous);

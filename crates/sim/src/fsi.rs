@@ -139,7 +139,7 @@ impl FsiParams {
         check::in_range("lateral_dc", self.lateral_dc, 1.0, 20.0).map_err(w)?;
         check::in_range("upstream_dc", self.upstream_dc, 0.05, 20.0).map_err(w)?;
         check::in_range("downstream_dc", self.downstream_dc, 0.05, 20.0).map_err(w)?;
-        self.coupling.validate()?;
+        self.coupling.validate().map_err(w)?;
         if self.record_every_steps == 0 {
             return Err(InputError::new(
                 "fsi.record_every_steps",

@@ -90,7 +90,7 @@ impl Validate for Config {
         self.lines.validate()?;
         self.payload.validate()?;
         self.flight.validate()?;
-        self.wind.validate().map_err(|e| e.within("wind"))?;
+        self.wind.validate()?;
         if self.output.mcap_every == 0 {
             return Err(InputError::new("output.mcap_every", "must be at least 1"));
         }
@@ -107,6 +107,11 @@ impl Validate for Config {
         self.fsi.validate()?;
         self.inflate.validate()?;
         self.coeffs.validate()?;
+        // The analysis sections are checked here too, whichever command runs, so one
+        // scenario file is either valid for every command or refused by each (issue 13).
+        self.stability.validate()?;
+        self.carp.validate()?;
+        self.dispersion.validate()?;
         Ok(())
     }
 }

@@ -78,3 +78,95 @@ fn setting_any_key_to_its_default_changes_nothing() {
         bad.join("\n")
     );
 }
+
+/// Every floating-point key refuses a non-finite value, and the message names exactly that
+/// key (issue 13: keys were prefixed twice, `wind.wind.*`, or not at all, `coupling.*` for
+/// `fsi.coupling.*`, and whole sections went unchecked).
+#[test]
+fn every_float_key_refuses_nan_naming_exactly_that_key() {
+    let base = load::<Config>(&ConfigSource::default())
+        .unwrap()
+        .resolved_toml;
+    let table: toml::Table = toml::from_str(&base).unwrap();
+    let mut all = Vec::new();
+    leaves("", &table, &mut all);
+    let floats: Vec<String> = all
+        .iter()
+        .flat_map(|(path, v)| match v {
+            Value::Float(_) => vec![path.clone()],
+            Value::Array(a) if a.iter().all(|x| matches!(x, Value::Float(_))) && !a.is_empty() => {
+                vec![path.clone()]
+            }
+            _ => vec![],
+        })
+        .collect();
+    assert!(floats.len() > 60, "{} float keys", floats.len());
+    let mut bad = Vec::new();
+    for path in &floats {
+        let v = match all.iter().find(|(p, _)| p == path).map(|(_, v)| v) {
+            Some(Value::Array(a)) => {
+                let mut a = a.clone();
+                a[0] = Value::Float(f64::NAN);
+                Value::Array(a).to_string()
+            }
+            _ => "nan".to_string(),
+        };
+        let set = ConfigSource {
+            file: None,
+            sets: vec![format!("{path}={v}")],
+        };
+        match load::<Config>(&set) {
+            Ok(_) => bad.push(format!("--set {path}={v}: accepted")),
+            Err(e) if e.key == *path || e.key.starts_with(&format!("{path}[")) => {}
+            Err(e) => bad.push(format!(
+                "--set {path}={v}: names `{}` ({})",
+                e.key, e.reason
+            )),
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "{} of {} float keys:\n{}",
+        bad.len(),
+        floats.len(),
+        bad.join("\n")
+    );
+}
+
+/// Every key that is not a string refuses a string, naming exactly that key.
+#[test]
+fn every_non_string_key_refuses_a_string_naming_exactly_that_key() {
+    let base = load::<Config>(&ConfigSource::default())
+        .unwrap()
+        .resolved_toml;
+    let table: toml::Table = toml::from_str(&base).unwrap();
+    let mut all = Vec::new();
+    leaves("", &table, &mut all);
+    let mut bad = Vec::new();
+    let mut tried = 0;
+    for (path, v) in &all {
+        if matches!(v, Value::String(_)) {
+            continue;
+        }
+        tried += 1;
+        let set = ConfigSource {
+            file: None,
+            sets: vec![format!("{path}=\"bad\"")],
+        };
+        match load::<Config>(&set) {
+            Ok(_) => bad.push(format!("--set {path}=\"bad\": accepted")),
+            Err(e) if e.key == *path => {}
+            Err(e) => bad.push(format!(
+                "--set {path}=\"bad\": names `{}` ({})",
+                e.key, e.reason
+            )),
+        }
+    }
+    assert!(tried > 150, "{tried} keys");
+    assert!(
+        bad.is_empty(),
+        "{} of {tried} keys:\n{}",
+        bad.len(),
+        bad.join("\n")
+    );
+}

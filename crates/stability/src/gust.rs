@@ -330,7 +330,7 @@ impl GustSetup<'_> {
                 return Err(crate::StabilityError::Simulation {
                     amplitude_mps: amplitude,
                     reason: format!(
-                        "{reason:?} at t = {} s (raise stability.altitude_m above the \
+                        "{reason} at t = {} s (raise stability.altitude_m above the \
                          descent of duration_s)",
                         out.final_state.t
                     ),

@@ -89,10 +89,13 @@ impl std::fmt::Debug for McapRecorder {
 }
 
 impl McapRecorder {
-    /// Creates (truncates) the file at `path` and writes the MCAP header.
+    /// Starts the file `path` and writes the MCAP header. The record goes to `path.partial`
+    /// ([`crate::rundir::partial_path`]) until [`finish`](Self::finish) (also run on drop)
+    /// renames it to `path`: a file under its final name is always a finished MCAP.
     pub fn create(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref().to_path_buf();
-        let file = File::create(&path).map_err(Error::io(&path))?;
+        let partial = crate::rundir::partial_path(&path);
+        let file = File::create(&partial).map_err(Error::io(&partial))?;
         let options = ::mcap::WriteOptions::new()
             .compression(None)
             .profile("")
@@ -304,7 +307,8 @@ impl McapRecorder {
             .map_err(|e| Error::io(&self.path)(e.into_error()))?;
         // Not sync_all: durability against power loss is not worth an fsync per run here.
         drop(file);
-        Ok(())
+        let partial = crate::rundir::partial_path(&self.path);
+        std::fs::rename(&partial, &self.path).map_err(Error::io(&self.path))
     }
 
     /// True once [`finish`](Self::finish) has run.

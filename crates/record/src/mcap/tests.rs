@@ -212,6 +212,26 @@ fn panic_on_another_thread_still_leaves_a_finished_file() {
     assert_eq!(summary.stats.unwrap().message_count, 202);
 }
 
+/// The record is under its name only once finished (issue 13), also when its owner drops it
+/// without `finish`.
+#[test]
+fn the_record_is_under_its_name_only_when_finished() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.mcap");
+    let partial = crate::rundir::partial_path(&path);
+    let mut rec = McapRecorder::create(&path).unwrap();
+    write_sample(&mut rec);
+    rec.flush().unwrap();
+    assert!(!path.exists() && partial.exists());
+    rec.finish().unwrap();
+    assert!(path.exists() && !partial.exists());
+    assert!(inspect(&path).unwrap().finished);
+    let mut rec = McapRecorder::create(&path).unwrap();
+    write_sample(&mut rec);
+    drop(rec);
+    assert!(inspect(&path).unwrap().finished && !partial.exists());
+}
+
 #[test]
 fn killed_run_without_summary_is_still_inspectable() {
     let dir = tempfile::tempdir().unwrap();
@@ -219,8 +239,10 @@ fn killed_run_without_summary_is_still_inspectable() {
     let mut rec = McapRecorder::create(&path).unwrap();
     write_sample(&mut rec);
     rec.flush().unwrap();
-    // SIGKILL: no destructor runs.
+    // SIGKILL: no destructor runs. The record stays under its partial name.
     std::mem::forget(rec);
+    assert!(!path.exists());
+    let path = crate::rundir::partial_path(&path);
     let s = inspect(&path).unwrap();
     assert!(!s.finished);
     assert_eq!(s.message_count, 202);
