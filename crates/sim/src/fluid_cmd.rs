@@ -83,6 +83,11 @@ impl Validate for FluidConfig {
             (self.fluid.cell_count() * paradyn_fluid::params::BYTES_PER_CELL_ESTIMATE as f64)
                 as u64,
         )?;
+        crate::setup::check_snapshots(
+            "output.vtk_snapshots",
+            self.output.vtk_snapshots,
+            Some(self.fluid.cell_count()),
+        )?;
         if self.output.mcap_every_steps == 0 {
             return Err(InputError::new(
                 "output.mcap_every_steps",

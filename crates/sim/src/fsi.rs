@@ -146,6 +146,12 @@ impl FsiParams {
                 "must be at least 1",
             ));
         }
+        crate::setup::check_snapshots("fsi.canopy_snapshots", self.canopy_snapshots, None)?;
+        crate::setup::check_snapshots(
+            "fsi.fluid_snapshots",
+            self.fluid_snapshots,
+            Some(self.fluid.cell_count()),
+        )?;
         if let Some(p) = self.ambient_pressure_pa {
             check::in_range("ambient_pressure_pa", p, 1.0, 1e7).map_err(w)?;
         }

@@ -205,6 +205,45 @@ pub fn available_memory_bytes() -> Option<u64> {
     Some(kb * 1024)
 }
 
+/// Most VTK snapshots one run may ask for (`output.vtk_snapshots`, `fsi.canopy_snapshots`,
+/// `fsi.fluid_snapshots`).
+pub const MAX_SNAPSHOTS: usize = 1000;
+
+/// Bytes per cell of a fluid VTK snapshot, for estimates (measured 53 B on the coarse FSI
+/// grid's `.vtr`), rounded up.
+pub const SNAPSHOT_BYTES_PER_CELL: f64 = 56.0;
+
+/// Largest estimated size of a run's fluid snapshots, bytes.
+pub const MAX_SNAPSHOT_BYTES: f64 = 50e9;
+
+/// Refuse more than [`MAX_SNAPSHOTS`] snapshots, or fluid snapshots of `cells` cells each
+/// whose estimated total exceeds [`MAX_SNAPSHOT_BYTES`] (issue 13: an output that fills the
+/// disk is refused before the run, naming `key` and the estimate).
+pub fn check_snapshots(key: &str, count: usize, cells: Option<f64>) -> Result<(), InputError> {
+    use paradyn_core::error::check::num;
+    if count > MAX_SNAPSHOTS {
+        return Err(InputError::new(
+            key,
+            format!("{count} snapshots; at most {MAX_SNAPSHOTS}"),
+        ));
+    }
+    if let Some(cells) = cells {
+        let bytes = count as f64 * cells * SNAPSHOT_BYTES_PER_CELL;
+        if bytes > MAX_SNAPSHOT_BYTES {
+            return Err(InputError::new(
+                key,
+                format!(
+                    "{count} snapshots of {} cells would write about {} GB (at most {} GB)",
+                    num(cells),
+                    num((bytes / 1e9).round()),
+                    num(MAX_SNAPSHOT_BYTES / 1e9)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Refuse a run whose estimated memory `bytes` exceeds 90 % of what the machine has
 /// available, naming `key` and both figures (issue 13: checked before anything is allocated
 /// or the output directory exists).
