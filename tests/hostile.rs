@@ -206,6 +206,20 @@ fn rows(d: &Path) -> Vec<Row> {
             "output.vtk_snapshots: 100000000 snapshots",
         ),
         row(
+            "a canopy mesh of every division at its largest",
+            &[
+                "mesh",
+                "--set",
+                "canopy.gores=1000",
+                "--set",
+                "canopy.mesh.hoop_divisions=1000",
+                "--set",
+                "canopy.mesh.disk_radial_divisions=1000",
+            ],
+            2,
+            "canopy.mesh: gores x hoop_divisions",
+        ),
+        row(
             "101 gust amplitudes",
             &["stability", "--config", &gusts],
             2,

@@ -264,6 +264,13 @@ impl MeshParams {
     }
 }
 
+/// Most canopy triangles a generated mesh may have (an upper bound from the mesh counts,
+/// checked before meshing): 130 times the default's, a few GB with the coupling's buffers.
+pub const MAX_TRIANGLES: f64 = 2e6;
+
+/// Most suspension-line and tape elements a generated mesh may have.
+pub const MAX_SEGMENTS: f64 = 1e6;
+
 /// The canopy (config section `canopy`). Default: the paper's DGB.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -397,6 +404,26 @@ impl CanopyParams {
             ));
         }
         self.mesh.validate().map_err(|e| e.within("mesh"))?;
+        let m = &self.mesh;
+        let triangles = self.gores as f64
+            * m.hoop_divisions as f64
+            * 2.0
+            * (m.disk_radial_divisions + m.band_divisions) as f64;
+        let segments = self.gores as f64 * (m.line_divisions + 2 * m.gap_divisions) as f64;
+        if triangles > MAX_TRIANGLES || segments > MAX_SEGMENTS {
+            return Err(InputError::new(
+                "mesh",
+                format!(
+                    "gores x hoop_divisions x (disk_radial_divisions + band_divisions) gives up \
+                     to {} triangles and {} line and tape elements (at most {} and {}; the \
+                     default mesh has 15,240 triangles)",
+                    check::num(triangles),
+                    check::num(segments),
+                    check::num(MAX_TRIANGLES),
+                    check::num(MAX_SEGMENTS)
+                ),
+            ));
+        }
         self.solver.validate().map_err(|e| e.within("solver"))?;
         Ok(())
     }
