@@ -230,7 +230,7 @@ fn run_scenario<S: Scenario>(command: &str, c: &Common) -> u8 {
     if c.stop_after.is_some() && !S::checkpoints(&loaded.config) {
         eprintln!(
             "error: --stop-after: this `{command}` configuration writes no checkpoints (a \
-             drop with drop.opening = \"fsi\" does not yet)"
+             drop with flight.fidelity = \"hybrid\" or \"fsi\" does not yet)"
         );
         return 2;
     }

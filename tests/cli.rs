@@ -304,7 +304,7 @@ fn interrupted_run_finalises(sig: &str) {
         .unwrap();
     // Wait until the run has started writing.
     let t0 = std::time::Instant::now();
-    while !d.join("run.mcap").exists() && t0.elapsed().as_secs() < 30 {
+    while !d.join("run.mcap.partial").exists() && t0.elapsed().as_secs() < 30 {
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
     std::thread::sleep(std::time::Duration::from_millis(500));

@@ -192,23 +192,31 @@ fn a_drop_with_the_coupled_opening_lands_with_a_continuous_trajectory() {
         "--out",
         out.to_str().unwrap(),
         "--set",
-        "drop.opening=\"fsi\"",
+        "flight.fidelity=\"hybrid\"",
         "--set",
-        "flight.initial.altitude_m=150",
+        "flight.initial.altitude_m=300",
         "--set",
-        "inflate.t_end_s=0.6",
+        "drop.max_coupled_s=0.6",
     ]);
     ok(&o);
     let s = summary(&out);
     eprintln!("{s}");
     assert_eq!(s["landed"], true);
-    assert_eq!(s["opening"], "fsi");
+    assert_eq!(s["fidelity"], "hybrid");
     let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k} missing"));
     // The coupled phase starts at the first flight sample after line stretch (0.1 s apart)
-    // and lasts inflate.t_end_s.
+    // and lasts at most drop.max_coupled_s; the hand-off ends it.
     assert!(f("fsi_start_time_s") >= f("line_stretch_time_s"));
     assert!(f("fsi_start_time_s") - f("line_stretch_time_s") <= 0.1 + 1e-9);
-    assert!((f("fsi_end_time_s") - f("fsi_start_time_s") - 0.6).abs() < 1e-9);
+    assert!(f("fsi_end_time_s") - f("fsi_start_time_s") <= 0.6 + 1e-9);
+    assert_eq!(f("handoff_time_s"), f("fsi_end_time_s"));
+    for k in [
+        "inflation_time_s",
+        "peak_opening_force_n",
+        "steady_descent_velocity_mps",
+    ] {
+        assert!(f(k) > 0.0, "{k}");
+    }
     assert!(f("landing_time_s") > f("fsi_end_time_s"));
     // The opening load is the coupled phase's peak.
     assert!(
@@ -243,6 +251,152 @@ fn a_drop_with_the_coupled_opening_lands_with_a_continuous_trajectory() {
         );
     }
     assert!(out.join("inflation.csv").exists() && out.join("canopy.pvd").exists());
+    // Hybrid against table (issue 12): after the hand-off the table model flies on, so steady
+    // descent and landing time agree within 3 % with the table drop of the same case (from
+    // 300 m the coupled opening, stronger than the table's, puts the landing 0.6 s later).
+    let table = d.join("table");
+    ok(&run(&[
+        "drop",
+        "--config",
+        COARSE,
+        "--quiet",
+        "--out",
+        table.to_str().unwrap(),
+        "--set",
+        "flight.initial.altitude_m=300",
+    ]));
+    let t = summary(&table);
+    for k in ["steady_descent_velocity_mps", "landing_time_s"] {
+        let (a, b) = (f(k), t[k].as_f64().unwrap());
+        assert!((a / b - 1.0).abs() < 0.03, "{k}: hybrid {a}, table {b}");
+    }
+}
+
+/// The columns `names` of a run's trajectory.csv, row by row.
+fn trajectory(dir: &std::path::Path, names: &[&str]) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let idx: Vec<usize> = names
+        .iter()
+        .map(|n| head.iter().position(|h| h == n).unwrap())
+        .collect();
+    lines
+        .map(|l| {
+            let c: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            idx.iter().map(|&i| c[i]).collect()
+        })
+        .collect()
+}
+
+/// Released with a horizontal velocity, the parachute and the payload turn during the
+/// coupled phase (issue 12: both attitudes used to be frozen there, the parachute vertical),
+/// and the hand-off to the table model is continuous in attitude, rates and velocity.
+#[test]
+fn a_hybrid_drop_turns_in_the_coupled_phase_and_hands_off_continuously() {
+    let out = tmp("hybrid-sideways").join("run");
+    ok(&run(&[
+        "drop",
+        "--config",
+        COARSE,
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "flight.fidelity=\"hybrid\"",
+        "--set",
+        "flight.initial.altitude_m=150",
+        "--set",
+        "flight.initial.velocity_mps=[20,0,0]",
+        "--set",
+        "drop.max_coupled_s=0.6",
+    ]));
+    let s = summary(&out);
+    assert_eq!(s["landed"], true, "{s}");
+    let (t0, t1) = (
+        s["fsi_start_time_s"].as_f64().unwrap(),
+        s["handoff_time_s"].as_f64().unwrap(),
+    );
+    let rows = trajectory(
+        &out,
+        &[
+            "t_s",
+            "parachute_pitch_deg",
+            "payload_pitch_deg",
+            "parachute_q_rad_s",
+            "vx_mps",
+            "vz_mps",
+        ],
+    );
+    let coupled: Vec<&Vec<f64>> = rows.iter().filter(|r| r[0] > t0 && r[0] <= t1).collect();
+    let span = |k: usize| {
+        let v: Vec<f64> = coupled.iter().map(|r| r[k]).collect();
+        v.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+            - v.iter().cloned().fold(f64::INFINITY, f64::min)
+    };
+    assert!(span(1) > 5.0, "parachute pitch spans {} deg", span(1));
+    assert!(span(2) > 5.0, "payload pitch spans {} deg", span(2));
+    // The hand-off: the last coupled row and the first table-model row after it.
+    let k = rows.iter().position(|r| r[0] > t1).unwrap();
+    let (a, b) = (&rows[k - 1], &rows[k]);
+    let dt = b[0] - a[0];
+    let q = a[3].abs().max(b[3].abs()).to_degrees();
+    assert!(
+        (b[1] - a[1]).abs() <= q * dt + 2.0,
+        "parachute pitch {} -> {} over {dt} s",
+        a[1],
+        b[1]
+    );
+    assert!(
+        (b[2] - a[2]).abs() <= 10.0,
+        "payload pitch {} -> {}",
+        a[2],
+        b[2]
+    );
+    for j in [4, 5] {
+        assert!(
+            (b[j] - a[j]).abs() <= 20.0 * dt + 0.5,
+            "velocity {} -> {}",
+            a[j],
+            b[j]
+        );
+    }
+}
+
+/// `flight.fidelity = "fsi"` stays coupled to the ground: a low release, about 4 s of coupled
+/// descent after line stretch (issue 12; the grid follows the system the whole way).
+#[test]
+fn an_fsi_drop_is_coupled_to_landing() {
+    let out = tmp("fsi-landing").join("run");
+    ok(&run(&[
+        "drop",
+        "--config",
+        COARSE,
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "flight.fidelity=\"fsi\"",
+        "--set",
+        "flight.initial.altitude_m=100",
+    ]));
+    let s = summary(&out);
+    assert_eq!(s["landed"], true, "{s}");
+    assert_eq!(s["fidelity"], "fsi");
+    assert!(s["handoff_time_s"].is_null());
+    let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k} missing: {s}"));
+    assert!((f("landing_time_s") - f("fsi_end_time_s")).abs() < 1e-3);
+    // Opened and slowed: within the physical-landing band (0.5-2 times the equilibrium rate).
+    let v = f("steady_descent_velocity_mps");
+    assert!(
+        v > 0.0 && v < 2.0 * f("equilibrium_descent_velocity_mps"),
+        "{v}"
+    );
+    let rows = trajectory(&out, &["t_s", "z_m"]);
+    let last = rows.last().unwrap();
+    // The last row is the coupled phase's, within a coupled step or a recorded row of the
+    // ground (nose about 1.2 m below O).
+    assert!(last[1] < 3.0 && last[1] > -1.0, "last altitude {}", last[1]);
 }
 
 /// An interrupted inflation says so and leaves its steady figures empty (issue 13: it used to
@@ -257,7 +411,7 @@ fn an_interrupted_inflation_is_marked_and_has_no_steady_figures() {
         .spawn()
         .unwrap();
     let t0 = std::time::Instant::now();
-    while !d.join("run.mcap").exists() && t0.elapsed().as_secs() < 60 {
+    while !d.join("run.mcap.partial").exists() && t0.elapsed().as_secs() < 60 {
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
     std::thread::sleep(std::time::Duration::from_millis(1500));

@@ -175,11 +175,11 @@ fn bad_checkpoints_and_edited_configs_are_refused_with_exit_2() {
         "--out",
         fsi.to_str().unwrap(),
         "--set",
-        "drop.opening=\"fsi\"",
+        "flight.fidelity=\"hybrid\"",
         "--stop-after",
         "5",
     ]);
     assert_eq!(code(&o), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("drop.opening"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("flight.fidelity"));
     assert!(!fsi.exists());
 }

@@ -24,7 +24,7 @@ pub use integrate::{
 };
 pub use loads::{AeroInput, BodyLoads, LoadModel, NoLoads, TableLoads};
 pub use model::{AirDensity, Diagnostics, Model, State};
-pub use params::{FlightParams, ParachuteBody, PayloadParams};
+pub use params::{Fidelity, FlightParams, ParachuteBody, PayloadParams};
 pub use tables::{CanopyTable, PayloadTable};
 pub use wind::{parse_wind_profile_csv, WindField, WindParams, WindProfile};
 

@@ -367,10 +367,28 @@ impl Default for ApparentMassParams {
     }
 }
 
+/// How `paradyn drop` computes the canopy's loads (config `flight.fidelity`; the planning
+/// analyses always fly the table model).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Fidelity {
+    /// The 9DOF model with coefficient tables from release to landing (fast).
+    #[default]
+    Table,
+    /// Coupled canopy-air (FSI) from line stretch until the canopy's drag coefficient is
+    /// statistically steady, then the table model from the coupled state.
+    Hybrid,
+    /// Coupled from line stretch to landing, the fluid grid following the system.
+    Fsi,
+}
+
 /// Config section `flight`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FlightParams {
+    /// How `drop` computes the canopy's loads: `table`, `hybrid` or `fsi` (docs/fsi.md).
+    /// Default `table`.
+    pub fidelity: Fidelity,
     /// Initial state (the low-level form of the release; replaced by `release` when given).
     pub initial: InitialParams,
     /// Release from an aircraft with a deployment phase. Default: none (start from
@@ -415,6 +433,7 @@ impl FlightParams {
 impl Default for FlightParams {
     fn default() -> Self {
         Self {
+            fidelity: Fidelity::Table,
             initial: InitialParams::default(),
             release: None,
             canopy_table: "builtin:canopy-dgb".into(),

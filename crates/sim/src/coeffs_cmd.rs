@@ -387,6 +387,7 @@ pub fn run_angle(
                 [0.0; 3],
                 PayloadMode::Fixed,
                 held,
+                &paradyn_core::frames::world_from_descent(),
             )?;
             (
                 (cfg.canopy.nominal_area_m2(), cfg.canopy.dc()),

@@ -1,15 +1,14 @@
 //! `paradyn drop`: the table-driven 9DOF airdrop from release to landing (the main job).
 //!
-//! With `drop.opening = "fsi"` the opening is computed by the coupled canopy-air model
-//! instead of the table's inflation law: the 9DOF model flies from release to the first sample
-//! after line stretch; the coupled system (canopy FEM from the folded cone, ALE fluid grid,
-//! penalty coupling, point-mass payload: [`crate::fsi`]) then runs for `inflate.t_end_s`
-//! from that position and velocity; the 9DOF model takes over again from the coupled system's
-//! final position and velocity, fully inflated, the parachute vertical and at rest in
-//! rotation, the payload with the attitude and rates it had at line stretch (the coupled
-//! phase has no payload attitude), and flies to landing. The coupled phase is in
-//! `inflation.csv`, `canopy.pvd` and `/fsi/state`, and in the trajectory with zero Euler
-//! angles for the parachute.
+//! With `flight.fidelity = "hybrid"` or `"fsi"` the canopy is the coupled canopy-air model
+//! from line stretch ([`crate::fsi`]): the 9DOF model flies from release to the first sample
+//! after line stretch; the coupled system (canopy FEM from the folded cone placed along the
+//! parachute's attitude, ALE fluid grid, the payload as the 9DOF model's rigid body
+//! [`crate::fsi::RigidPayload`]) runs from that state, `hybrid` until the canopy's drag
+//! coefficient is statistically steady (or `drop.max_coupled_s`), then the 9DOF table model
+//! takes over from the coupled state (parachute attitude and rates from the canopy, payload
+//! from its rigid body), fully inflated; `fsi` stays coupled to landing. The coupled phase is
+//! in `inflation.csv`, `canopy.pvd` and `/fsi/state`, and in the trajectory.
 //!
 //! Outputs: `run.mcap` (`/flight/state`, `/flight/aero`, `/tf`, `/log`, config metadata),
 //! `trajectory.csv`, `summary.json`, PNG plots (altitude, vertical velocity, lateral
@@ -17,9 +16,10 @@
 
 use std::time::Instant;
 
-use paradyn_core::{euler_from_quat, InputError};
+use paradyn_core::{euler_from_quat, InputError, UnitQuat, Vec3};
 use paradyn_flight::{
-    simulate, simulate_resumed, Control, Integration, Outcome, RunSettings, Sample, StopReason,
+    simulate, simulate_resumed, Control, Fidelity, Integration, Outcome, RunSettings, Sample,
+    StopReason,
 };
 use paradyn_planning::{classify, LandingBounds, LandingCheck, LandingStatus};
 use paradyn_record::mcap::foxglove::{self, FrameTransform, Log, LogLevel, Time};
@@ -34,23 +34,43 @@ use crate::{Loaded, RunContext, Scenario, SimError};
 /// The drop scenario.
 pub struct DropScenario;
 
-/// How the canopy opens in a drop.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Opening {
-    /// The table model's inflation law (`flight.inflation`).
-    #[default]
-    Table,
-    /// The coupled FSI model from line stretch (see the module docs).
-    Fsi,
-}
-
-/// Config section `drop`.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+/// Config section `drop`: the coupled phase of `flight.fidelity = "hybrid"` and `"fsi"`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DropParams {
-    /// The opening model. Default `table`.
-    pub opening: Opening,
+    /// `hybrid` hands over to the table model once the canopy's drag coefficient (on the
+    /// airspeed of O) is statistically steady: its means over the last two windows of this
+    /// length, both after the peak line force, differ by at most `handoff_tolerance` of it.
+    /// Default 0.2 s.
+    pub handoff_window_s: f64,
+    /// See `handoff_window_s`. Default 0.03 (the flexible canopy's drag fluctuates by about
+    /// 15 % from step to step).
+    pub handoff_tolerance: f64,
+    /// `hybrid`: the longest coupled phase, s; the table model takes over then, steady or
+    /// not (`handoff_steady = false` in the summary). Default 3.
+    pub max_coupled_s: f64,
+}
+
+impl Default for DropParams {
+    fn default() -> Self {
+        Self {
+            handoff_window_s: 0.2,
+            handoff_tolerance: 0.03,
+            max_coupled_s: 3.0,
+        }
+    }
+}
+
+impl DropParams {
+    /// Check every key; errors name `drop.<key>`.
+    pub fn validate(&self) -> Result<(), InputError> {
+        use paradyn_core::error::check;
+        let w = |e: InputError| e.within("drop");
+        check::in_range("handoff_window_s", self.handoff_window_s, 1e-3, 10.0).map_err(w)?;
+        check::in_range("handoff_tolerance", self.handoff_tolerance, 0.0, 1.0).map_err(w)?;
+        check::in_range("max_coupled_s", self.max_coupled_s, 1e-3, 600.0).map_err(w)?;
+        Ok(())
+    }
 }
 
 /// One row of `trajectory.csv` and one `/flight/state` + `/flight/aero` pair.
@@ -701,7 +721,7 @@ impl Scenario for DropScenario {
         loaded: &Loaded<Config>,
         ctx: &RunContext,
     ) -> Result<serde_json::Value, SimError> {
-        if loaded.config.drop.opening == Opening::Fsi {
+        if loaded.config.flight.fidelity != Fidelity::Table {
             return run_fsi_drop(inputs, loaded, ctx);
         }
         let start = Instant::now();
@@ -826,9 +846,9 @@ impl Scenario for DropScenario {
         }
     }
 
-    /// The table drop checkpoints; the coupled opening does not yet (issue 12).
+    /// The table drop checkpoints; the coupled fidelities do not yet (issue 12).
     fn checkpoints(config: &Config) -> bool {
-        config.drop.opening == Opening::Table
+        config.flight.fidelity == Fidelity::Table
     }
 
     fn describe(s: &serde_json::Value) -> String {
@@ -855,8 +875,26 @@ impl Scenario for DropScenario {
 
 /// The trajectory row of a coupled-phase row: position, velocity, line force; the parachute
 /// vertical (zero Euler angles), the payload's attitude columns zero too.
-fn row_of_fsi(r: &crate::fsi_out::FsiRow) -> Row {
-    Row {
+/// A trajectory row of the coupled phase: O's kinematics and the loads from the coupled row,
+/// the parachute's attitude and rates from the canopy ([`crate::fsi::FsiSystem::parachute_attitude`],
+/// reached from the line-stretch attitude `q_ls`), the payload's from its rigid body.
+fn row_of_fsi(r: &crate::fsi_out::FsiRow, sys: &crate::fsi::FsiSystem, q_ls: &UnitQuat) -> Row {
+    let qp = sys.parachute_attitude(q_ls);
+    let wp = qp.inverse() * sys.parachute_rate_w();
+    let ep = euler_from_quat(&qp);
+    let v_rel = Vec3::new(r.vx_mps, r.vy_mps, r.vz_mps) - Vec3::from(sys.fluid.ambient().velocity);
+    let alpha = |q: &UnitQuat| {
+        let x = q * Vec3::x();
+        if v_rel.norm() > 0.0 {
+            x.dot(&v_rel.normalize())
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees()
+        } else {
+            0.0
+        }
+    };
+    let mut row = Row {
         t_s: r.t_s,
         x_m: r.x_m,
         y_m: r.y_m,
@@ -864,6 +902,13 @@ fn row_of_fsi(r: &crate::fsi_out::FsiRow) -> Row {
         vx_mps: r.vx_mps,
         vy_mps: r.vy_mps,
         vz_mps: r.vz_mps,
+        parachute_roll_deg: ep.roll.to_degrees(),
+        parachute_pitch_deg: ep.pitch.to_degrees(),
+        parachute_yaw_deg: ep.yaw.to_degrees(),
+        parachute_p_rad_s: wp.x,
+        parachute_q_rad_s: wp.y,
+        parachute_r_rad_s: wp.z,
+        alpha_parachute_deg: alpha(&qp),
         airspeed_mps: r.speed_mps,
         line_force_n: r.line_force_n,
         canopy_force_n: r.drag_n,
@@ -871,10 +916,99 @@ fn row_of_fsi(r: &crate::fsi_out::FsiRow) -> Row {
         canopy_cm: r.cm,
         inflation: f64::NAN,
         ..Row::default()
+    };
+    if let Some(b) = &sys.payload_body {
+        let eb = euler_from_quat(&b.q);
+        row.payload_roll_deg = eb.roll.to_degrees();
+        row.payload_pitch_deg = eb.pitch.to_degrees();
+        row.payload_yaw_deg = eb.yaw.to_degrees();
+        row.payload_p_rad_s = b.omega_b.x;
+        row.payload_q_rad_s = b.omega_b.y;
+        row.payload_r_rad_s = b.omega_b.z;
+        row.alpha_payload_deg = alpha(&b.q);
+    }
+    row
+}
+
+/// The hybrid hand-off test: the canopy's drag coefficient on O's airspeed, sampled every
+/// coupled step, is steady when its means over the last two windows (both after the peak line
+/// force) agree within the tolerance.
+struct Handoff {
+    window_s: f64,
+    tolerance: f64,
+    t: Vec<f64>,
+    cd: Vec<f64>,
+    peak_force_n: f64,
+    peak_t_s: f64,
+    next_check_s: f64,
+}
+
+impl Handoff {
+    fn new(p: &DropParams) -> Self {
+        Self {
+            window_s: p.handoff_window_s,
+            tolerance: p.handoff_tolerance,
+            t: Vec::new(),
+            cd: Vec::new(),
+            peak_force_n: 0.0,
+            peak_t_s: 0.0,
+            next_check_s: 2.0 * p.handoff_window_s,
+        }
+    }
+
+    /// Take one coupled step; true once steady.
+    fn steady(&mut self, sys: &crate::fsi::FsiSystem, r: &crate::fsi::FsiStep) -> bool {
+        let amb = sys.fluid.ambient();
+        let v = Vec3::from(sys.v_o_mps) - Vec3::from(amb.velocity);
+        let f = Vec3::from(r.aero_force_n);
+        let speed = v.norm();
+        let q = 0.5 * amb.rho * speed * speed * sys.reference_area_m2;
+        let t = r.t_s;
+        let lf = Vec3::from(r.line_force_n).norm();
+        if lf > self.peak_force_n {
+            self.peak_force_n = lf;
+            self.peak_t_s = t;
+        }
+        if q <= 0.0 {
+            return false;
+        }
+        self.t.push(t);
+        self.cd.push(-f.dot(&v) / (speed * q));
+        if t < self.next_check_s {
+            return false;
+        }
+        self.next_check_s = t + 0.25 * self.window_s;
+        let w = self.window_s;
+        if t - 2.0 * w < self.peak_t_s {
+            return false;
+        }
+        let mean = |a: f64, b: f64| {
+            let (lo, hi) = (
+                self.t.partition_point(|&x| x < a),
+                self.t.partition_point(|&x| x <= b),
+            );
+            (hi > lo).then(|| self.cd[lo..hi].iter().sum::<f64>() / (hi - lo) as f64)
+        };
+        match (mean(t - w, t), mean(t - 2.0 * w, t - w)) {
+            (Some(last), Some(prev)) => (last - prev).abs() <= self.tolerance * last.abs(),
+            _ => false,
+        }
     }
 }
 
-/// `drop` with `drop.opening = "fsi"` (see the module docs).
+/// The 9DOF state of the coupled system at its time `t` (s): O, the parachute's attitude and
+/// rates from the canopy, the payload's from its rigid body.
+fn flight_state_of(t: f64, sys: &crate::fsi::FsiSystem, q_ls: &UnitQuat) -> paradyn_flight::State {
+    let qp = sys.parachute_attitude(q_ls);
+    let wp = qp.inverse() * sys.parachute_rate_w();
+    let (qb, wb) = sys
+        .payload_body
+        .as_ref()
+        .map_or((*q_ls, Vec3::zeros()), |b| (b.q, b.omega_b));
+    paradyn_flight::State::new(t, sys.o_m.into(), sys.v_o_mps.into(), qp, qb, wp, wb)
+}
+
+/// `drop` with `flight.fidelity = "hybrid"` or `"fsi"` (see the module docs).
 fn run_fsi_drop(
     inputs: FlightInputs,
     loaded: &Loaded<Config>,
@@ -882,13 +1016,23 @@ fn run_fsi_drop(
 ) -> Result<serde_json::Value, SimError> {
     use paradyn_flight::{simulate_from, RunSettings};
     let cfg = &loaded.config;
+    let fidelity = cfg.flight.fidelity;
     let start = Instant::now();
     let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
     let model = inputs.model();
     let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
     let ch = FlightChannels::open(&mut rec, &loaded.resolved_toml)?;
-    ch.log(&mut rec, 0.0, LogLevel::Info, "drop started (FSI opening)");
-    let z0 = inputs.flight.initial.altitude_m;
+    let name = match fidelity {
+        Fidelity::Hybrid => "hybrid",
+        _ => "fsi",
+    };
+    ch.log(
+        &mut rec,
+        0.0,
+        LogLevel::Info,
+        &format!("drop started (fidelity {name})"),
+    );
+    let z0 = inputs.flight.release_altitude_m();
     ctx.progress.start("drop", z0);
     let mut obs = FlightObserver::new(&ch, ctx, cfg.output.mcap_every, z0);
     obs.stop_at_line_stretch = true;
@@ -901,8 +1045,10 @@ fn run_fsi_drop(
     let mut failure: Option<String> = None;
     let mut outcome = o1.clone();
     if obs.at_line_stretch {
-        // 2. The coupled opening.
+        // 2. The coupled phase, from the line-stretch state: the canopy folded along the
+        // parachute's attitude, the payload the 9DOF model's rigid body.
         let s1 = o1.final_state;
+        let q_ls = s1.q_parachute();
         let mesh = paradyn_canopy::CanopyMesh::generate(&cfg.canopy, &cfg.lines);
         let folded = mesh.folded.clone();
         let (o, v) = (s1.position(), s1.velocity());
@@ -917,51 +1063,101 @@ fn run_fsi_drop(
             cfg.wind.velocity_mps,
             crate::fsi::PayloadMode::Free,
             &[],
+            &q_ls,
         )?;
+        sys.payload_body = Some(crate::fsi::RigidPayload::new(
+            &model,
+            s1.q_payload(),
+            s1.omega_payload(),
+        ));
         ch.log(
             &mut rec,
             s1.t,
             LogLevel::Info,
             &format!(
-                "line stretch: coupled opening from t = {:.3} s at {:.1} m/s",
+                "line stretch: coupled phase from t = {:.3} s at {:.1} m/s",
                 s1.t,
                 v.norm()
             ),
         );
+        let cap = match fidelity {
+            Fidelity::Hybrid => cfg.drop.max_coupled_s,
+            _ => (inputs.flight.max_time_s - s1.t).max(1e-3),
+        };
+        let mut handoff = Handoff::new(&cfg.drop);
+        let mut steady = false;
+        let mut landed_at: Option<(f64, [f64; 2])> = None;
+        let mut coupled_rows: Vec<Row> = Vec::new();
+        let nose = inputs.payload.nose_distance_m();
         let mut frec =
             crate::fsi_out::FsiRecorder::attach(ctx, rec, "inflation.csv", Some(ch.log_channel()))?;
         let run = crate::inflate_cmd::run_inflation(
             &mut sys,
             &cfg.fsi,
-            cfg.inflate.t_end_s,
+            cap,
             cfg.inflate.dt_max_s,
             s1.t,
             ctx,
             &mut frec,
+            |sys, r, row| {
+                if let Some(row) = row {
+                    coupled_rows.push(row_of_fsi(row, sys, &q_ls));
+                }
+                match fidelity {
+                    Fidelity::Hybrid => {
+                        steady = handoff.steady(sys, r);
+                        steady
+                    }
+                    _ => {
+                        let b = sys.payload_body.as_ref().expect("rigid payload");
+                        let nose_z = sys.o_m[2] + (b.q * Vec3::x()).z * nose;
+                        if nose_z <= 0.0 {
+                            landed_at = Some((s1.t + r.t_s, [sys.o_m[0], sys.o_m[1]]));
+                        }
+                        landed_at.is_some()
+                    }
+                }
+            },
         )?;
         rec = frec.detach()?;
-        obs.rows.extend(run.rows.iter().map(row_of_fsi));
+        obs.rows.extend(coupled_rows.iter().copied());
         let rho = sys.fluid.ambient().rho;
         let fig = crate::inflate_cmd::inflation_figures(&run.rows, rho);
+        let t2 = s1.t + sys.time_s();
         fsi_summary.insert("fsi_start_time_s".into(), json!(s1.t));
-        fsi_summary.insert("fsi_end_time_s".into(), json!(s1.t + sys.time_s()));
+        fsi_summary.insert("fsi_end_time_s".into(), json!(t2));
         fsi_summary.insert("fsi_coupled_steps".into(), json!(run.steps));
         fsi_summary.insert("fsi_fill_time_s".into(), json!(fig.fill_time_s - s1.t));
+        fsi_summary.insert("inflation_time_s".into(), json!(fig.fill_time_s - s1.t));
+        fsi_summary.insert("peak_opening_force_n".into(), json!(fig.peak_line_force_n));
         fsi_summary.insert("fsi_peak_line_force_n".into(), json!(fig.peak_line_force_n));
         fsi_summary.insert("fsi_wall_time_s".into(), json!(run.wall));
         failure = run.failure.clone();
-        if failure.is_none() && !run.interrupted {
-            // 3. Hand over to the 9DOF model, fully inflated.
-            let t2 = s1.t + sys.time_s();
-            let mut s2 = paradyn_flight::State::new(
+        let peak = fig.peak_line_force_n.max(o1.max_line_force_n);
+        let peak_t = if fig.peak_line_force_n >= o1.max_line_force_n {
+            fig.peak_line_force_t_s
+        } else {
+            o1.max_line_force_time_s
+        };
+        let s2 = flight_state_of(t2, &sys, &q_ls);
+        if failure.is_none() && !run.interrupted && fidelity == Fidelity::Hybrid {
+            // 3. Hand over to the 9DOF table model, fully inflated, from the coupled state.
+            fsi_summary.insert("handoff_time_s".into(), json!(t2));
+            fsi_summary.insert("handoff_steady".into(), json!(steady));
+            ch.log(
+                &mut rec,
                 t2,
-                sys.o_m.into(),
-                sys.v_o_mps.into(),
-                paradyn_core::frames::world_from_descent(),
-                s1.q_payload(),
-                paradyn_core::Vec3::zeros(),
-                s1.omega_payload(),
+                LogLevel::Info,
+                &format!(
+                    "hand-off to the table model at t = {t2:.3} s ({})",
+                    if steady {
+                        "drag coefficient steady"
+                    } else {
+                        "coupled-phase limit drop.max_coupled_s"
+                    }
+                ),
             );
+            let mut s2 = s2;
             s2.line_stretch_time_s = Some(t2 - inputs.flight.inflation.fill_time_s);
             obs.stop_at_line_stretch = false;
             let o3 = simulate_from(&model, &RunSettings::from_params(&inputs.flight), s2, |s| {
@@ -970,17 +1166,35 @@ fn run_fsi_drop(
             if let Some(e) = obs.write_error.take() {
                 return Err(out(e));
             }
-            let peak = fig.peak_line_force_n.max(o1.max_line_force_n);
             outcome = o3;
             outcome.line_stretch_time_s = o1.line_stretch_time_s;
             if peak > outcome.max_line_force_n {
                 outcome.max_line_force_n = peak;
-                outcome.max_line_force_time_s = if fig.peak_line_force_n >= o1.max_line_force_n {
-                    fig.peak_line_force_t_s
-                } else {
-                    o1.max_line_force_time_s
-                };
+                outcome.max_line_force_time_s = peak_t;
             }
+        } else if failure.is_none() && !run.interrupted {
+            // fsi: the coupled phase was the rest of the flight.
+            fsi_summary.insert("handoff_time_s".into(), json!(null));
+            let landed = landed_at.is_some();
+            outcome = Outcome {
+                reason: if landed {
+                    StopReason::Landed
+                } else {
+                    StopReason::MaxTime
+                },
+                landed,
+                landing_time_s: landed_at.map(|l| l.0),
+                landing_position_m: landed_at.map(|l| l.1),
+                steps: o1.steps,
+                rejected_steps: o1.rejected_steps,
+                rhs_evaluations: o1.rhs_evaluations,
+                max_line_force_n: peak,
+                max_line_force_time_s: peak_t,
+                line_stretch_time_s: o1.line_stretch_time_s,
+                steady_descent_velocity_mps: last_50_m_descent_rate(&obs.rows),
+                final_state: s2,
+                deployment: o1.deployment,
+            };
         } else if run.interrupted {
             outcome.reason = StopReason::Stopped;
         }
@@ -990,7 +1204,8 @@ fn run_fsi_drop(
     let check = classify(&outcome, &model, &LandingBounds::default());
     add_landing_check(&mut summary, &check);
     if let serde_json::Value::Object(m) = &mut summary {
-        m.insert("opening".into(), json!("fsi"));
+        m.insert("fidelity".into(), json!(name));
+        m.insert("coupling_method".into(), json!(name_of(cfg)));
         m.extend(fsi_summary);
         m.insert("diverged".into(), json!(failure.is_some()));
     }
@@ -999,7 +1214,7 @@ fn run_fsi_drop(
     let (level, msg, failed) = match &failure {
         Some(f) => (
             LogLevel::Error,
-            format!("coupled opening diverged: {f}"),
+            format!("coupled phase diverged: {f}"),
             true,
         ),
         None => stop_message(&outcome, &check, inputs.flight.max_time_s),
@@ -1024,4 +1239,25 @@ fn run_fsi_drop(
         _ if failed => Err(SimError::Failed(msg)),
         _ => Ok(summary),
     }
+}
+
+/// The coupling method of the coupled drop (the config's, else the penalty).
+fn name_of(cfg: &Config) -> &'static str {
+    match cfg
+        .fsi
+        .coupling
+        .method_or(paradyn_coupling::Method::Penalty)
+    {
+        paradyn_coupling::Method::Penalty => "penalty",
+        paradyn_coupling::Method::Embedded => "embedded",
+    }
+}
+
+/// Mean vertical speed of O (positive down) over the last 50 m of altitude of `rows`, as the
+/// flight model reports it; `None` when the rows span less.
+fn last_50_m_descent_rate(rows: &[Row]) -> Option<f64> {
+    let last = rows.last()?;
+    let first = rows.iter().rev().find(|r| r.z_m >= last.z_m + 50.0)?;
+    let dt = last.t_s - first.t_s;
+    (dt > 0.0).then(|| (first.z_m - last.z_m) / dt)
 }

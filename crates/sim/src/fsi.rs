@@ -224,6 +224,9 @@ pub struct FsiSystem {
     geom: NodeGeometry,
     gravity: [f64; 3],
     payload_mass_kg: f64,
+    /// The payload as a rigid body (attitude, rates, table loads) instead of a point mass
+    /// (`drop` with `flight.fidelity` hybrid or fsi); see [`RigidPayload`].
+    pub payload_body: Option<RigidPayload>,
     payload_drag_area_m2: f64,
     started: bool,
 }
@@ -266,6 +269,22 @@ pub fn tunnel_fluid(
     Ok((fluid, ambient))
 }
 
+/// The canopy nodes' (those with triangles) bounding box relative to `o_m`, world axes, as
+/// placed in `state`.
+fn placed_extent(mesh: &CanopyMesh, state: &State, o_m: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for t in &mesh.mesh.triangles {
+        for &v in t {
+            let p = state.pos(v as usize);
+            for d in 0..3 {
+                lo[d] = lo[d].min(p[d] - o_m[d]);
+                hi[d] = hi[d].max(p[d] - o_m[d]);
+            }
+        }
+    }
+    (lo, hi)
+}
+
 /// The canopy nodes' (those with triangles) bounding box in mesh coordinates.
 fn canopy_extent(mesh: &CanopyMesh, shape: &Shape) -> ([f64; 3], [f64; 3]) {
     let mut on = vec![false; shape.len()];
@@ -301,16 +320,22 @@ impl FsiSystem {
         wind_mps: [f64; 3],
         mode: PayloadMode,
         fixed_nodes: &[u32],
+        attitude: &paradyn_core::UnitQuat,
     ) -> Result<Self, InputError> {
         let dc = cfg.canopy.dc();
         let mut structure = Structure::dgb(&mesh, &cfg.canopy, &cfg.lines)?;
         for &i in fixed_nodes {
             structure.fix_node(i as usize);
         }
-        let q = paradyn_core::frames::world_from_descent();
-        let state = State::placed(shape, &Vec3::from(o_m), &q, &Vec3::from(v_o_mps));
-        // The box, in grid-local coordinates (grid origin at O).
-        let (lo, hi) = canopy_extent(&mesh, shape);
+        let vertical = paradyn_core::frames::world_from_descent();
+        let state = State::placed(shape, &Vec3::from(o_m), attitude, &Vec3::from(v_o_mps));
+        // The box, in grid-local coordinates (grid origin at O): the mesh's extent when the
+        // canopy is vertical (mesh axes are world axes), else the placed nodes'.
+        let (lo, hi) = if *attitude == vertical {
+            canopy_extent(&mesh, shape)
+        } else {
+            placed_extent(&mesh, &state, o_m)
+        };
         let (fluid, ambient) = tunnel_fluid(fsi, lo, hi, dc, o_m, wind_mps)?;
         let n = structure.nodes();
         let penalty = Penalty::new(fsi.coupling, n)?;
@@ -339,6 +364,7 @@ impl FsiSystem {
             gravity: [0.0, 0.0, -inputs.flight.gravity_mps2],
             payload_mass_kg: inputs.payload.mass_kg,
             payload_drag_area_m2: cx0 * std::f64::consts::PI * d * d / 4.0,
+            payload_body: None,
             started: false,
         })
     }
@@ -483,7 +509,11 @@ impl FsiSystem {
         for d in 0..3 {
             self.o_m[d] += w[d] * dt;
         }
-        if self.mode == PayloadMode::Free {
+        if let (PayloadMode::Free, Some(body)) = (self.mode, self.payload_body.as_mut()) {
+            let amb = self.fluid.ambient();
+            let t = self.fluid.state().t_s;
+            self.v_o_mps = body.step(t, dt, w, fline, &amb, self.gravity);
+        } else if self.mode == PayloadMode::Free {
             let amb = self.fluid.ambient();
             let vr = Vec3::from(w) - Vec3::from(amb.velocity);
             let drag = -0.5 * amb.rho * vr.norm() * self.payload_drag_area_m2 * vr;
@@ -496,10 +526,165 @@ impl FsiSystem {
         out
     }
 
+    /// The parachute's attitude (body to world) from the canopy: body x from the canopy's
+    /// apex towards O (minus [`canopy_axis`](Self::canopy_axis)), reached from `reference`
+    /// (its attitude at line stretch) by the shortest rotation, so roll about the axis, which
+    /// an axisymmetric canopy does not define, is kept.
+    pub fn parachute_attitude(&self, reference: &paradyn_core::UnitQuat) -> paradyn_core::UnitQuat {
+        let a = self.canopy_axis();
+        let x_new = -Vec3::from(a);
+        let x_ref = reference * Vec3::x();
+        match paradyn_core::UnitQuat::rotation_between(&x_ref, &x_new) {
+            Some(r) => r * reference,
+            // Exactly reversed: turn about the reference's body y.
+            None => {
+                paradyn_core::UnitQuat::from_axis_angle(
+                    &nalgebra::Unit::new_normalize(reference * Vec3::y()),
+                    std::f64::consts::PI,
+                ) * reference
+            }
+        }
+    }
+
+    /// The canopy's angular velocity (world, rad/s): the rigid rotation about O that best
+    /// fits the membrane nodes' velocities relative to O, mass-weighted (least squares:
+    /// `I w = sum m r x (v - v_O)` with `I = sum m (|r|^2 1 - r r^T)`).
+    pub fn parachute_rate_w(&self) -> Vec3 {
+        let st = &self.state;
+        let masses = self.structure.masses();
+        let o = Vec3::from(self.o_m);
+        let vo = Vec3::from(self.v_o_mps);
+        let mut on = vec![false; st.len()];
+        for t in &self.mesh.mesh.triangles {
+            for &v in t {
+                on[v as usize] = true;
+            }
+        }
+        let mut i = paradyn_core::Mat3::zeros();
+        let mut l = Vec3::zeros();
+        for (k, _) in on.iter().enumerate().filter(|(_, &b)| b) {
+            let r = Vec3::from(st.pos(k)) - o;
+            let v = Vec3::new(st.vx[k], st.vy[k], st.vz[k]) - vo;
+            let m = masses[k];
+            i += m * (r.norm_squared() * paradyn_core::Mat3::identity() - r * r.transpose());
+            l += m * r.cross(&v);
+        }
+        i.try_inverse().map_or(Vec3::zeros(), |inv| inv * l)
+    }
+
     /// The unit vector of O's velocity for angle of attack `alpha` (rad): the canopy stays
     /// vertical (body x, from the apex towards O, is world -z) and the system moves at
     /// `alpha` from it towards +x.
     pub fn velocity_direction(alpha: f64) -> [f64; 3] {
         [alpha.sin(), 0.0, -alpha.cos()]
+    }
+}
+
+/// The payload as the 9DOF model's rigid body inside the coupled loop (issue 12): its
+/// attitude and body rates are integrated with the mean line force of each coupled step
+/// acting at O, gravity at the cm and the payload table's aerodynamic force and moment
+/// ([`paradyn_flight::TableLoads::payload`], at the cm's airspeed through the box's ambient
+/// air). O is the payload's attachment point: its velocity follows from the cm's and the
+/// rotation, `v_O = v_cm + w x (O - cm)`. Semi-implicit Euler per coupled step (about 0.3 ms,
+/// three orders below the payload's pendulum period). The canopy's mass stays in the FEM
+/// alone; its apparent mass is the fluid's.
+#[derive(Debug, Clone)]
+pub struct RigidPayload {
+    /// Attitude, body to world.
+    pub q: paradyn_core::UnitQuat,
+    /// Angular velocity in body axes, rad/s.
+    pub omega_b: Vec3,
+    mass_kg: f64,
+    inertia_cm: paradyn_core::Mat3,
+    inertia_inv: paradyn_core::Mat3,
+    /// O to cm, body axes, m.
+    cm_b: Vec3,
+    loads: paradyn_flight::TableLoads,
+}
+
+impl RigidPayload {
+    /// The payload of `model` at attitude `q` (body to world) turning at `omega_b` (body).
+    pub fn new(
+        model: &paradyn_flight::Model<paradyn_flight::TableLoads>,
+        q: paradyn_core::UnitQuat,
+        omega_b: Vec3,
+    ) -> Self {
+        let inertia_cm = model.payload_inertia_cm();
+        Self {
+            q,
+            omega_b,
+            mass_kg: model.payload_mass(),
+            inertia_cm,
+            inertia_inv: inertia_cm
+                .try_inverse()
+                .unwrap_or_else(paradyn_core::Mat3::zeros),
+            cm_b: model.payload_cm(),
+            loads: model.loads.clone(),
+        }
+    }
+
+    /// The payload's aerodynamic loads with O moving at `v_o` through `amb` (force at the cm,
+    /// moment about O, world) and the cm's arm from O.
+    fn aero(&self, t: f64, v_o: Vec3, amb: &Ambient) -> (paradyn_flight::BodyLoads, Vec3) {
+        use paradyn_flight::LoadModel;
+        let arm = self.q * self.cm_b;
+        let omega_w = self.q * self.omega_b;
+        let v_rel = v_o + omega_w.cross(&arm) - Vec3::from(amb.velocity);
+        let axis = self.q * Vec3::x();
+        let speed = v_rel.norm();
+        let alpha = if speed > 0.0 {
+            axis.dot(&(v_rel / speed)).clamp(-1.0, 1.0).acos()
+        } else {
+            0.0
+        };
+        let input = paradyn_flight::AeroInput {
+            t,
+            v_rel_w: v_rel,
+            alpha,
+            axis_w: axis,
+            omega_w,
+            arm_w: arm,
+            density: amb.rho,
+            inflation: 1.0,
+        };
+        (self.loads.payload(&input), arm)
+    }
+
+    /// Advance by `dt` with O moving at `v_o` (world, m/s) at the step's start, the lines
+    /// pulling O with `f_line` (world, N); returns O's new velocity.
+    pub fn step(
+        &mut self,
+        t: f64,
+        dt: f64,
+        v_o: [f64; 3],
+        f_line: [f64; 3],
+        amb: &Ambient,
+        gravity: [f64; 3],
+    ) -> [f64; 3] {
+        let v_o = Vec3::from(v_o);
+        let (aero, arm) = self.aero(t, v_o, amb);
+        let f_line = Vec3::from(f_line);
+        let m = self.mass_kg;
+        let a_cm = Vec3::from(gravity) + (aero.force_w + f_line) / m;
+        // Moments about the cm: the aerodynamic moment about O moved to the cm, and the line
+        // force at O (arm -arm from the cm).
+        let m_cm = aero.moment_o_w - arm.cross(&aero.force_w) + (-arm).cross(&f_line);
+        let w = self.omega_b;
+        let m_b = self.q.inverse() * m_cm;
+        let w_dot = self.inertia_inv * (m_b - w.cross(&(self.inertia_cm * w)));
+        let omega_w = self.q * w;
+        let w_dot_w = self.q * w_dot;
+        // O relative to the cm is -arm.
+        let a_o = a_cm + w_dot_w.cross(&(-arm)) + omega_w.cross(&omega_w.cross(&(-arm)));
+        self.omega_b = w + dt * w_dot;
+        let rot = paradyn_core::UnitQuat::from_scaled_axis(self.omega_b * dt);
+        self.q = paradyn_core::UnitQuat::new_normalize((self.q * rot).into_inner());
+        let v = v_o + dt * a_o;
+        [v.x, v.y, v.z]
+    }
+
+    /// The payload's angular velocity in world axes, rad/s.
+    pub fn omega_w(&self) -> Vec3 {
+        self.q * self.omega_b
     }
 }

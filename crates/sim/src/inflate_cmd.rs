@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::json;
 
 use crate::fluid_cmd::snapshot_due;
-use crate::fsi::{FsiSystem, PayloadMode};
+use crate::fsi::{FsiStep, FsiSystem, PayloadMode};
 use crate::fsi_out::{FsiRecorder, FsiRow};
 use crate::setup::{read_flight_inputs, Config, FlightInputs};
 use crate::{Loaded, RunContext, Scenario, SimError};
@@ -155,7 +155,10 @@ pub struct InflationRun {
 }
 
 /// Advance `sys` to its time `t_end` (s) in coupled steps of at most `dt_max`, recording rows
-/// (times plus `t_offset`) and snapshots into `rec`; stops early on a fault or Ctrl-C.
+/// (times plus `t_offset`) and snapshots into `rec`; stops early on a fault, on Ctrl-C, or
+/// when `until` (called after every step with the step and the row recorded in it, if any)
+/// returns true.
+#[allow(clippy::too_many_arguments)]
 pub fn run_inflation(
     sys: &mut FsiSystem,
     fsi: &crate::fsi::FsiParams,
@@ -164,6 +167,7 @@ pub fn run_inflation(
     t_offset: f64,
     ctx: &RunContext,
     rec: &mut FsiRecorder,
+    mut until: impl FnMut(&FsiSystem, &FsiStep, Option<&FsiRow>) -> bool,
 ) -> Result<InflationRun, SimError> {
     let (s0, dc) = (sys.reference_area_m2, sys.reference_length_m);
     let start = std::time::Instant::now();
@@ -191,12 +195,14 @@ pub fn run_inflation(
                 r.t_s, r.fluid_problem, r.structure_node
             ));
         }
-        if steps % fsi.record_every_steps == 0 || failure.is_some() {
+        let recorded = steps % fsi.record_every_steps == 0 || failure.is_some();
+        if recorded {
             let mut row = FsiRow::of(sys, &r, 0.0, s0, dc);
             row.t_s += t_offset;
             rec.row(&row)?;
             rows.push(row);
         }
+        let done = until(sys, &r, rows.last().filter(|_| recorded));
         let frac = sys.time_s() / t_end;
         if snapshot_due(fsi.canopy_snapshots, k_canopy, frac) {
             rec.canopy_snapshot(ctx, sys)?;
@@ -216,7 +222,7 @@ pub fn run_inflation(
                 steps as f64 / started.elapsed().as_secs_f64().max(1e-9)
             ),
         );
-        if failure.is_some() {
+        if failure.is_some() || done {
             break;
         }
         if ctx.interrupted() {
@@ -280,6 +286,7 @@ impl Scenario for InflateScenario {
             wind,
             ip.payload,
             &[],
+            &paradyn_core::frames::world_from_descent(),
         )?;
         let (s0, dc) = (cfg.canopy.nominal_area_m2(), cfg.canopy.dc());
         let rho = sys.fluid.ambient().rho;
@@ -292,7 +299,16 @@ impl Scenario for InflateScenario {
             max_pen,
             max_sub,
             wall,
-        } = run_inflation(&mut sys, fsi, ip.t_end_s, ip.dt_max_s, 0.0, ctx, &mut rec)?;
+        } = run_inflation(
+            &mut sys,
+            fsi,
+            ip.t_end_s,
+            ip.dt_max_s,
+            0.0,
+            ctx,
+            &mut rec,
+            |_, _, _| false,
+        )?;
         let fig = inflation_figures(&rows, rho);
         let q_ls = 0.5 * rho * ip.speed_mps * ip.speed_mps;
         let cells = sys.fluid.grid().n_cells();

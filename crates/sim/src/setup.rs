@@ -107,6 +107,7 @@ impl Validate for Config {
         self.fsi.validate()?;
         self.inflate.validate()?;
         self.coeffs.validate()?;
+        self.drop.validate()?;
         // The analysis sections are checked here too, whichever command runs, so one
         // scenario file is either valid for every command or refused by each (issue 13).
         self.stability.validate()?;
