@@ -392,7 +392,7 @@ fn open_out_dir(dir: &Path, force: bool) -> Result<OutLock, String> {
     if let Ok(entries) = std::fs::read_dir(dir) {
         let n = entries.count();
         if n > 0 {
-            if dir.join(LOCK_FILE).exists() {
+            if dir.join(LOCK_FILE).exists() && !lock_is_stale(&dir.join(LOCK_FILE)) {
                 return Err(
                     "another run is writing into it (its lock file is there; remove \
                      it if that run was killed)"
@@ -418,20 +418,50 @@ fn open_out_dir(dir: &Path, force: bool) -> Result<OutLock, String> {
     lock_run_dir(dir)
 }
 
-/// Take the lock of an existing run directory.
+/// A lock left by a run that no longer exists (killed outright): the lock names its process
+/// id and `/proc` has no such process. A lock without a readable id (or a system without
+/// `/proc`) is taken as held.
+fn lock_is_stale(lock: &Path) -> bool {
+    let Ok(text) = std::fs::read_to_string(lock) else {
+        return false;
+    };
+    let Ok(pid) = text.trim().parse::<u32>() else {
+        return false;
+    };
+    let proc = Path::new("/proc");
+    pid != std::process::id() && proc.join("self").exists() && !proc.join(pid.to_string()).exists()
+}
+
+/// Take the lock of an existing run directory (writing this process's id into it); a stale
+/// lock ([`lock_is_stale`]) is replaced.
 fn lock_run_dir(dir: &Path) -> Result<OutLock, String> {
+    use std::io::Write;
     let lock = dir.join(LOCK_FILE);
-    match std::fs::OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(&lock)
-    {
-        Ok(_) => Ok(OutLock(lock)),
-        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-            Err("another run is writing into it".into())
+    for attempt in 0..2 {
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&lock)
+        {
+            Ok(mut f) => {
+                let _ = write!(f, "{}", std::process::id());
+                return Ok(OutLock(lock));
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                if attempt == 0 && lock_is_stale(&lock) {
+                    eprintln!(
+                        "warning: {}: removing the lock of a run that no longer exists",
+                        lock.display()
+                    );
+                    let _ = std::fs::remove_file(&lock);
+                    continue;
+                }
+                return Err("another run is writing into it".into());
+            }
+            Err(e) => return Err(format!("not writable: {e}")),
         }
-        Err(e) => Err(format!("not writable: {e}")),
     }
+    Err("another run is writing into it".into())
 }
 
 fn input_error(e: &paradyn_core::InputError) -> u8 {

@@ -183,3 +183,62 @@ fn bad_checkpoints_and_edited_configs_are_refused_with_exit_2() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("flight.fidelity"));
     assert!(!fsi.exists());
 }
+
+/// A run killed outright (SIGKILL: no handler, no finished files, its lock left behind)
+/// resumes from its last periodic checkpoint to the same result bit for bit (issue 12): the
+/// record up to the checkpoint is read from `run.mcap.partial`, the stale lock (its process is
+/// gone) is replaced.
+#[test]
+fn a_killed_run_resumes_from_its_periodic_checkpoint() {
+    let d = tmp("killed");
+    let (a, b) = (d.join("a"), d.join("b"));
+    // Slow on purpose (fixed 20 us RK4 steps: about 5 s), checkpoints every 2 s simulated.
+    let extra = [
+        "--set",
+        "flight.initial.altitude_m=300",
+        "--set",
+        "flight.integrator.method=\"rk4\"",
+        "--set",
+        "flight.integrator.dt_s=0.00002",
+        "--set",
+        "output.checkpoint_interval_s=2",
+    ];
+    let mut args = vec!["drop", "--quiet", "--out", a.to_str().unwrap()];
+    args.extend_from_slice(&extra);
+    common::ok(&run(&args));
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_paradyn"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["drop", "--quiet", "--out", b.to_str().unwrap()])
+        .args(extra)
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while !b.join("checkpoint.bin").exists() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    // Past the first checkpoint, before the end.
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(
+        !b.join("summary.json").exists(),
+        "the run finished before it was killed: make it slower"
+    );
+    assert!(b.join("run.mcap.partial").exists() && !b.join("run.mcap").exists());
+    let o = run(&["resume", b.to_str().unwrap(), "--quiet"]);
+    common::ok(&o);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no longer exists"));
+    assert_eq!(
+        std::fs::read(a.join("trajectory.csv")).unwrap(),
+        std::fs::read(b.join("trajectory.csv")).unwrap()
+    );
+    assert_eq!(summary(&a), summary(&b));
+    for topic in ["/flight/state", "/flight/aero"] {
+        assert_eq!(
+            topic_csv(&a.join("run.mcap"), topic),
+            topic_csv(&b.join("run.mcap"), topic),
+            "{topic}"
+        );
+    }
+    assert!(!b.join("run.mcap.partial").exists() && !b.join(".paradyn-run.lock").exists());
+}
