@@ -228,10 +228,7 @@ fn run_scenario<S: Scenario>(command: &str, c: &Common) -> u8 {
         Err(code) => return code,
     };
     if c.stop_after.is_some() && !S::checkpoints(&loaded.config) {
-        eprintln!(
-            "error: --stop-after: this `{command}` configuration writes no checkpoints (a \
-             drop with flight.fidelity = \"hybrid\" or \"fsi\" does not yet)"
-        );
+        eprintln!("error: --stop-after: this `{command}` configuration writes no checkpoints");
         return 2;
     }
     let out_dir = c.out.clone().unwrap_or_else(|| default_out_dir(command));

@@ -397,6 +397,31 @@ fn an_fsi_drop_is_coupled_to_landing() {
     // The last row is the coupled phase's, within a coupled step or a recorded row of the
     // ground (nose about 1.2 m below O).
     assert!(last[1] < 3.0 && last[1] > -1.0, "last altitude {}", last[1]);
+    // The same drop as hybrid, flying after the hand-off the coarse case's own coupled table
+    // (`coeffs` on this grid and coupling): the two agree within 5 % (issue 12).
+    let hybrid = tmp("fsi-landing").join("hybrid");
+    ok(&run(&[
+        "drop",
+        "--config",
+        COARSE,
+        "--quiet",
+        "--out",
+        hybrid.to_str().unwrap(),
+        "--set",
+        "flight.fidelity=\"hybrid\"",
+        "--set",
+        "flight.initial.altitude_m=100",
+        "--set",
+        "drop.max_coupled_s=0.6",
+        "--set",
+        "flight.canopy_table=\"canopy-dgb-fsi-coarse.csv\"",
+    ]));
+    let h = summary(&hybrid);
+    for k in ["landing_time_s", "steady_descent_velocity_mps"] {
+        let (a, b) = (f(k), h[k].as_f64().unwrap());
+        eprintln!("{k}: fsi {a}, hybrid {b}");
+        assert!((b / a - 1.0).abs() < 0.05, "{k}: fsi {a}, hybrid {b}");
+    }
 }
 
 /// An interrupted inflation says so and leaves its steady figures empty (issue 13: it used to

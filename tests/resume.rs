@@ -167,21 +167,6 @@ fn bad_checkpoints_and_edited_configs_are_refused_with_exit_2() {
     ]);
     assert_eq!(code(&o), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--stop-after"));
-    // A drop with the coupled opening does not checkpoint yet: refused before any output.
-    let fsi = d.join("fsi");
-    let o = run(&[
-        "drop",
-        "--quiet",
-        "--out",
-        fsi.to_str().unwrap(),
-        "--set",
-        "flight.fidelity=\"hybrid\"",
-        "--stop-after",
-        "5",
-    ]);
-    assert_eq!(code(&o), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("flight.fidelity"));
-    assert!(!fsi.exists());
 }
 
 /// A run killed outright (SIGKILL: no handler, no finished files, its lock left behind)
@@ -241,4 +226,122 @@ fn a_killed_run_resumes_from_its_periodic_checkpoint() {
         );
     }
     assert!(!b.join("run.mcap.partial").exists() && !b.join(".paradyn-run.lock").exists());
+}
+
+/// The coupled drop's checks: `summary.json` without the wall times.
+fn coupled_summary(dir: &Path) -> serde_json::Value {
+    let mut v = summary(dir);
+    v.as_object_mut().unwrap().remove("fsi_wall_time_s");
+    v
+}
+
+/// The coupled drop's outputs agree bit for bit with an uninterrupted run's.
+fn same_coupled_outputs(a: &Path, b: &Path) {
+    for f in ["trajectory.csv", "inflation.csv", "canopy.pvd"] {
+        assert!(
+            std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    assert_eq!(coupled_summary(a), coupled_summary(b));
+    assert_eq!(coupled_summary(b)["stop_reason"]["reason"], "landed");
+    for topic in ["/flight/state", "/flight/aero", "/tf", "/fsi/state"] {
+        assert_eq!(
+            topic_csv(&a.join("run.mcap"), topic),
+            topic_csv(&b.join("run.mcap"), topic),
+            "{topic}"
+        );
+    }
+    assert!(!b.join("checkpoint.bin").exists() && !b.join("run.mcap.resume").exists());
+}
+
+/// A coupled (hybrid) drop paused in its coupled phase, resumed and paused again after the
+/// hand-off, resumed to landing, and one interrupted by SIGINT in its coupled phase and
+/// resumed, both give the uninterrupted run's trajectory, coupled-phase table, summary and
+/// MCAP topics bit for bit (issue 12). Coarse: 100 m, 0.6 s coupled (about 1,400 steps).
+#[test]
+fn a_coupled_drop_resumes_bit_identically_in_each_phase() {
+    let d = tmp("coupled");
+    let (a, b, c) = (d.join("a"), d.join("b"), d.join("c"));
+    let extra = [
+        "--config",
+        "solver-configs/fsi-coarse.toml",
+        "--set",
+        "flight.fidelity=\"hybrid\"",
+        "--set",
+        "flight.initial.altitude_m=100",
+        "--set",
+        "drop.max_coupled_s=0.6",
+        "--set",
+        "flight.canopy_table=\"canopy-dgb-fsi-coarse.csv\"",
+    ];
+    let drop = |out: &Path, more: &[&str]| {
+        let mut args = vec!["drop", "--quiet", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(&extra);
+        args.extend_from_slice(more);
+        run(&args)
+    };
+    common::ok(&drop(&a, &[]));
+    let s = summary(&a);
+    let (t_ls, t_ho) = (
+        s["fsi_start_time_s"].as_f64().unwrap(),
+        s["handoff_time_s"].as_f64().unwrap(),
+    );
+    // Paused in the coupled phase, then after the hand-off.
+    let t1 = format!("{}", 0.5 * (t_ls + t_ho));
+    let o = drop(&b, &["--stop-after", &t1]);
+    assert_eq!(
+        code(&o),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(b.join("checkpoint.bin").is_file());
+    assert_eq!(summary(&b)["stop_reason"]["reason"], "stopped");
+    let t2 = format!("{}", t_ho + 1.0);
+    let o = run(&[
+        "resume",
+        b.to_str().unwrap(),
+        "--quiet",
+        "--stop-after",
+        &t2,
+    ]);
+    assert_eq!(
+        code(&o),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = run(&["resume", b.to_str().unwrap(), "--quiet"]);
+    common::ok(&o);
+    same_coupled_outputs(&a, &b);
+    // SIGINT in the coupled phase (its table is being written): a checkpoint, exit 130.
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_paradyn"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["drop", "--quiet", "--out", c.to_str().unwrap()])
+        .args(extra)
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while !c.join("inflation.csv.partial").exists() && t0.elapsed().as_secs() < 120 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let kill = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    let stopped = summary(&c);
+    assert_eq!(stopped["stop_reason"]["reason"], "stopped");
+    assert!(
+        stopped["handoff_time_s"].is_null(),
+        "interrupted after the hand-off: make the wait shorter"
+    );
+    assert!(c.join("checkpoint.bin").is_file());
+    let o = run(&["resume", c.to_str().unwrap(), "--quiet"]);
+    common::ok(&o);
+    same_coupled_outputs(&a, &c);
 }

@@ -131,7 +131,7 @@ impl State {
 /// steps. The step adds `dt F / V` to the momentum density and `dt P / V` to the energy density
 /// of the cell (V the cell volume), so the air receives exactly the impulse `F dt` the
 /// structure loses. Deposit in a fixed order for thread-count-independent results.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Sources {
     /// Force on the air per cell, N, `[x, y, z]` arrays.
     pub force_n: [Vec<f64>; 3],

@@ -434,6 +434,19 @@ impl PvdSeries {
         }
     }
 
+    /// A series continued from `entries` (a resumed run's snapshots so far), rewriting the
+    /// `.pvd` at `path` to hold exactly those.
+    pub fn resumed(path: impl AsRef<Path>, entries: Vec<(f64, String)>) -> Result<Self> {
+        let s = PvdSeries {
+            path: path.as_ref().to_path_buf(),
+            entries,
+        };
+        if !s.entries.is_empty() {
+            s.write()?;
+        }
+        Ok(s)
+    }
+
     /// The `.pvd` path.
     pub fn path(&self) -> &Path {
         &self.path

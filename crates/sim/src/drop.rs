@@ -484,12 +484,17 @@ struct FlightObserver<'a> {
     write_error: Option<paradyn_record::Error>,
     stop_at_line_stretch: bool,
     at_line_stretch: bool,
-    /// Checkpoints (the table drop; `None` in the coupled drop's phases).
+    /// Checkpoints (`None`: none written).
     checkpoints: Option<Checkpoints<'a>>,
+    /// After a hybrid drop's hand-off: the coupled phase's results, for the checkpoints.
+    handed_off: Option<coupled::HandedOff>,
 }
 
-/// When and where a table drop writes its checkpoints.
+/// When and where a drop writes its checkpoints.
 struct Checkpoints<'a> {
+    /// The release phase of a coupled drop: a checkpoint says "fly again from release" (and
+    /// none is periodic).
+    release_only: bool,
     /// The resolved config the checkpoint belongs to.
     config_toml: &'a str,
     /// Simulated interval, s (0: only on a stop).
@@ -513,7 +518,7 @@ impl Checkpoints<'_> {
     }
 }
 
-/// What a table drop's checkpoint holds (borrowed when written, owned when read: the same
+/// What a drop's checkpoint holds (borrowed when written, owned when read: the same
 /// bincode).
 #[derive(Serialize)]
 struct DropCheckpointRef<'a> {
@@ -521,17 +526,72 @@ struct DropCheckpointRef<'a> {
     rows: &'a [Row],
     observed: u64,
     mcap_messages: u64,
+    coupled: Option<&'a coupled::CoupledCheckpoint>,
+    handed_off: Option<&'a coupled::HandedOff>,
 }
 
-/// A table drop's checkpoint: the 9DOF integration at a sample (`None`: taken in the
-/// deployment phase, which a resumed run flies again from release), the trajectory rows so
-/// far, the observer's sample count and how many MCAP messages the record held.
+/// A drop's checkpoint: the 9DOF integration at a sample (`None`: taken in the deployment
+/// phase or a coupled drop's release phase, which a resumed run flies again from release, or
+/// in the coupled phase), the trajectory rows so far, the observer's sample count and how
+/// many MCAP messages the record held; a coupled drop's coupled phase (`coupled`) or, after
+/// a hybrid hand-off, the coupled phase's results (`handed_off`).
 #[derive(Deserialize)]
 struct DropCheckpoint {
     integration: Option<Integration>,
     rows: Vec<Row>,
     observed: u64,
     mcap_messages: u64,
+    coupled: Option<Box<coupled::CoupledCheckpoint>>,
+    handed_off: Option<coupled::HandedOff>,
+}
+
+/// The record of a resumed run: the paused or interrupted run's record (finished,
+/// `run.mcap`, or cut short by a kill, `run.mcap.partial`, flushed up to its last checkpoint)
+/// moved aside to `run.mcap.resume` while a new `run.mcap` is written from its first
+/// messages.
+struct ResumedRecord {
+    mcap: std::path::PathBuf,
+    source: std::path::PathBuf,
+    previous: std::path::PathBuf,
+}
+
+impl ResumedRecord {
+    fn move_aside(ctx: &RunContext) -> Result<Self, SimError> {
+        let mcap = ctx.path("run.mcap");
+        let source = if mcap.exists() {
+            mcap.clone()
+        } else {
+            paradyn_record::rundir::partial_path(&mcap)
+        };
+        let previous = ctx.path("run.mcap.resume");
+        std::fs::rename(&source, &previous).map_err(|e| {
+            SimError::Output(format!("cannot move {} aside: {e}", source.display()))
+        })?;
+        Ok(Self {
+            mcap,
+            source,
+            previous,
+        })
+    }
+
+    /// Copy the first `n` messages of the old record into `rec` (its channels registered);
+    /// on failure `rec` is dropped (finished) and the old record put back.
+    fn copy(self, mut rec: McapRecorder, n: u64) -> Result<McapRecorder, SimError> {
+        match rec.copy_messages(&self.previous, n) {
+            Ok(()) => {
+                let _ = std::fs::remove_file(&self.previous);
+                Ok(rec)
+            }
+            Err(e) => {
+                drop(rec);
+                if self.source != self.mcap {
+                    let _ = std::fs::remove_file(&self.mcap);
+                }
+                let _ = std::fs::rename(&self.previous, &self.source);
+                Err(SimError::Output(format!("resume: {e}")))
+            }
+        }
+    }
 }
 
 impl<'a> FlightObserver<'a> {
@@ -547,6 +607,7 @@ impl<'a> FlightObserver<'a> {
             stop_at_line_stretch: false,
             at_line_stretch: false,
             checkpoints: None,
+            handed_off: None,
         }
     }
 
@@ -557,15 +618,14 @@ impl<'a> FlightObserver<'a> {
             return Ok(());
         };
         rec.flush().map_err(|e| SimError::Output(e.to_string()))?;
+        let resumable = s.resume.is_some() && !ck.release_only;
         let state = DropCheckpointRef {
-            integration: s.resume,
-            rows: if s.resume.is_some() { &self.rows } else { &[] },
-            observed: if s.resume.is_some() { self.n } else { 0 },
-            mcap_messages: if s.resume.is_some() {
-                rec.messages_written()
-            } else {
-                0
-            },
+            integration: s.resume.filter(|_| resumable),
+            rows: if resumable { &self.rows } else { &[] },
+            observed: if resumable { self.n } else { 0 },
+            mcap_messages: if resumable { rec.messages_written() } else { 0 },
+            coupled: None,
+            handed_off: self.handed_off.as_ref().filter(|_| resumable),
         };
         crate::checkpoint::write(self.ctx, "drop", ck.config_toml, s.t, &state)
     }
@@ -578,7 +638,8 @@ impl<'a> FlightObserver<'a> {
         // In the deployment phase (no resumable integration) the checkpoint says so and a
         // resumed run flies again from release.
         let pause = ck.stop_after_s.is_some_and(|t| s.t >= t - 1e-9);
-        let periodic = s.resume.is_some() && ck.every_s > 0.0 && s.t >= ck.next_s - 1e-9;
+        let periodic =
+            s.resume.is_some() && !ck.release_only && ck.every_s > 0.0 && s.t >= ck.next_s - 1e-9;
         let stop = self.ctx.interrupted();
         if periodic {
             ck.schedule_after(s.t);
@@ -735,35 +796,16 @@ impl Scenario for DropScenario {
             }
             None => None,
         };
-        let mcap = ctx.path("run.mcap");
-        let previous = ctx.path("run.mcap.resume");
-        // The paused or interrupted run's record: finished (`run.mcap`), or cut short by a
-        // kill (`run.mcap.partial`, flushed up to its last checkpoint).
-        let source = if mcap.exists() {
-            mcap.clone()
-        } else {
-            paradyn_record::rundir::partial_path(&mcap)
+        let moved = match &resumed {
+            Some(_) => Some(ResumedRecord::move_aside(ctx)?),
+            None => None,
         };
-        if resumed.is_some() {
-            std::fs::rename(&source, &previous).map_err(|e| {
-                SimError::Output(format!("cannot move {} aside: {e}", source.display()))
-            })?;
-        }
-        let mut rec = McapRecorder::create(&mcap).map_err(out)?;
+        let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
         let ch = FlightChannels::open(&mut rec, &loaded.resolved_toml)?;
-        match &resumed {
-            Some(ck) => {
+        match (&resumed, moved) {
+            (Some(ck), Some(moved)) => {
                 // The record up to the checkpoint, as the first run wrote it.
-                if let Err(e) = rec.copy_messages(&previous, ck.mcap_messages) {
-                    // Dropping finishes the new record as `run.mcap`: the old one goes back.
-                    drop(rec);
-                    if source != mcap {
-                        let _ = std::fs::remove_file(&mcap);
-                    }
-                    let _ = std::fs::rename(&previous, &source);
-                    return Err(SimError::Output(format!("resume: {e}")));
-                }
-                let _ = std::fs::remove_file(&previous);
+                rec = moved.copy(rec, ck.mcap_messages)?;
                 let t = ck.integration.as_ref().map_or(0.0, |i| i.state.t);
                 ch.log(
                     &mut rec,
@@ -772,7 +814,7 @@ impl Scenario for DropScenario {
                     &format!("resumed from the checkpoint at t = {t:.3} s"),
                 );
             }
-            None => {
+            _ => {
                 ch.log(&mut rec, 0.0, LogLevel::Info, "drop started");
                 for w in model.loads.warnings() {
                     ch.log(&mut rec, 0.0, LogLevel::Warning, &w);
@@ -785,6 +827,7 @@ impl Scenario for DropScenario {
         let mut obs = FlightObserver::new(&ch, ctx, loaded.config.output.mcap_every, z0);
         let op = &loaded.config.output;
         obs.checkpoints = Some(Checkpoints {
+            release_only: false,
             config_toml: &loaded.resolved_toml,
             every_s: op.checkpoint_interval_s,
             next_s: op.checkpoint_interval_s,
@@ -846,9 +889,9 @@ impl Scenario for DropScenario {
         }
     }
 
-    /// The table drop checkpoints; the coupled fidelities do not yet (issue 12).
-    fn checkpoints(config: &Config) -> bool {
-        config.flight.fidelity == Fidelity::Table
+    /// Every drop checkpoints, at every fidelity.
+    fn checkpoints(_config: &Config) -> bool {
+        true
     }
 
     fn describe(s: &serde_json::Value) -> String {
@@ -873,391 +916,5 @@ impl Scenario for DropScenario {
     }
 }
 
-/// The trajectory row of a coupled-phase row: position, velocity, line force; the parachute
-/// vertical (zero Euler angles), the payload's attitude columns zero too.
-/// A trajectory row of the coupled phase: O's kinematics and the loads from the coupled row,
-/// the parachute's attitude and rates from the canopy ([`crate::fsi::FsiSystem::parachute_attitude`],
-/// reached from the line-stretch attitude `q_ls`), the payload's from its rigid body.
-fn row_of_fsi(r: &crate::fsi_out::FsiRow, sys: &crate::fsi::FsiSystem, q_ls: &UnitQuat) -> Row {
-    let qp = sys.parachute_attitude(q_ls);
-    let wp = qp.inverse() * sys.parachute_rate_w();
-    let ep = euler_from_quat(&qp);
-    let v_rel = Vec3::new(r.vx_mps, r.vy_mps, r.vz_mps) - Vec3::from(sys.fluid.ambient().velocity);
-    let alpha = |q: &UnitQuat| {
-        let x = q * Vec3::x();
-        if v_rel.norm() > 0.0 {
-            x.dot(&v_rel.normalize())
-                .clamp(-1.0, 1.0)
-                .acos()
-                .to_degrees()
-        } else {
-            0.0
-        }
-    };
-    let mut row = Row {
-        t_s: r.t_s,
-        x_m: r.x_m,
-        y_m: r.y_m,
-        z_m: r.altitude_m,
-        vx_mps: r.vx_mps,
-        vy_mps: r.vy_mps,
-        vz_mps: r.vz_mps,
-        parachute_roll_deg: ep.roll.to_degrees(),
-        parachute_pitch_deg: ep.pitch.to_degrees(),
-        parachute_yaw_deg: ep.yaw.to_degrees(),
-        parachute_p_rad_s: wp.x,
-        parachute_q_rad_s: wp.y,
-        parachute_r_rad_s: wp.z,
-        alpha_parachute_deg: alpha(&qp),
-        airspeed_mps: r.speed_mps,
-        line_force_n: r.line_force_n,
-        canopy_force_n: r.drag_n,
-        canopy_cd: r.cd,
-        canopy_cm: r.cm,
-        inflation: f64::NAN,
-        ..Row::default()
-    };
-    if let Some(b) = &sys.payload_body {
-        let eb = euler_from_quat(&b.q);
-        row.payload_roll_deg = eb.roll.to_degrees();
-        row.payload_pitch_deg = eb.pitch.to_degrees();
-        row.payload_yaw_deg = eb.yaw.to_degrees();
-        row.payload_p_rad_s = b.omega_b.x;
-        row.payload_q_rad_s = b.omega_b.y;
-        row.payload_r_rad_s = b.omega_b.z;
-        row.alpha_payload_deg = alpha(&b.q);
-    }
-    row
-}
-
-/// The hybrid hand-off test: the canopy's drag coefficient on O's airspeed, sampled every
-/// coupled step, is steady when its means over the last two windows (both after the peak line
-/// force) agree within the tolerance.
-struct Handoff {
-    window_s: f64,
-    tolerance: f64,
-    t: Vec<f64>,
-    cd: Vec<f64>,
-    peak_force_n: f64,
-    peak_t_s: f64,
-    next_check_s: f64,
-}
-
-impl Handoff {
-    fn new(p: &DropParams) -> Self {
-        Self {
-            window_s: p.handoff_window_s,
-            tolerance: p.handoff_tolerance,
-            t: Vec::new(),
-            cd: Vec::new(),
-            peak_force_n: 0.0,
-            peak_t_s: 0.0,
-            next_check_s: 2.0 * p.handoff_window_s,
-        }
-    }
-
-    /// Take one coupled step; true once steady.
-    fn steady(&mut self, sys: &crate::fsi::FsiSystem, r: &crate::fsi::FsiStep) -> bool {
-        let amb = sys.fluid.ambient();
-        let v = Vec3::from(sys.v_o_mps) - Vec3::from(amb.velocity);
-        let f = Vec3::from(r.aero_force_n);
-        let speed = v.norm();
-        let q = 0.5 * amb.rho * speed * speed * sys.reference_area_m2;
-        let t = r.t_s;
-        let lf = Vec3::from(r.line_force_n).norm();
-        if lf > self.peak_force_n {
-            self.peak_force_n = lf;
-            self.peak_t_s = t;
-        }
-        if q <= 0.0 {
-            return false;
-        }
-        self.t.push(t);
-        self.cd.push(-f.dot(&v) / (speed * q));
-        if t < self.next_check_s {
-            return false;
-        }
-        self.next_check_s = t + 0.25 * self.window_s;
-        let w = self.window_s;
-        if t - 2.0 * w < self.peak_t_s {
-            return false;
-        }
-        let mean = |a: f64, b: f64| {
-            let (lo, hi) = (
-                self.t.partition_point(|&x| x < a),
-                self.t.partition_point(|&x| x <= b),
-            );
-            (hi > lo).then(|| self.cd[lo..hi].iter().sum::<f64>() / (hi - lo) as f64)
-        };
-        match (mean(t - w, t), mean(t - 2.0 * w, t - w)) {
-            (Some(last), Some(prev)) => (last - prev).abs() <= self.tolerance * last.abs(),
-            _ => false,
-        }
-    }
-}
-
-/// The 9DOF state of the coupled system at its time `t` (s): O, the parachute's attitude and
-/// rates from the canopy, the payload's from its rigid body.
-fn flight_state_of(t: f64, sys: &crate::fsi::FsiSystem, q_ls: &UnitQuat) -> paradyn_flight::State {
-    let qp = sys.parachute_attitude(q_ls);
-    let wp = qp.inverse() * sys.parachute_rate_w();
-    let (qb, wb) = sys
-        .payload_body
-        .as_ref()
-        .map_or((*q_ls, Vec3::zeros()), |b| (b.q, b.omega_b));
-    paradyn_flight::State::new(t, sys.o_m.into(), sys.v_o_mps.into(), qp, qb, wp, wb)
-}
-
-/// `drop` with `flight.fidelity = "hybrid"` or `"fsi"` (see the module docs).
-fn run_fsi_drop(
-    inputs: FlightInputs,
-    loaded: &Loaded<Config>,
-    ctx: &RunContext,
-) -> Result<serde_json::Value, SimError> {
-    use paradyn_flight::{simulate_from, RunSettings};
-    let cfg = &loaded.config;
-    let fidelity = cfg.flight.fidelity;
-    let start = Instant::now();
-    let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
-    let model = inputs.model();
-    let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
-    let ch = FlightChannels::open(&mut rec, &loaded.resolved_toml)?;
-    let name = match fidelity {
-        Fidelity::Hybrid => "hybrid",
-        _ => "fsi",
-    };
-    ch.log(
-        &mut rec,
-        0.0,
-        LogLevel::Info,
-        &format!("drop started (fidelity {name})"),
-    );
-    let z0 = inputs.flight.release_altitude_m();
-    ctx.progress.start("drop", z0);
-    let mut obs = FlightObserver::new(&ch, ctx, cfg.output.mcap_every, z0);
-    obs.stop_at_line_stretch = true;
-    // 1. Release to line stretch.
-    let o1 = simulate(&model, &inputs.flight, |s| obs.observe(&mut rec, s));
-    if let Some(e) = obs.write_error.take() {
-        return Err(out(e));
-    }
-    let mut fsi_summary = serde_json::Map::new();
-    let mut failure: Option<String> = None;
-    let mut outcome = o1.clone();
-    if obs.at_line_stretch {
-        // 2. The coupled phase, from the line-stretch state: the canopy folded along the
-        // parachute's attitude, the payload the 9DOF model's rigid body.
-        let s1 = o1.final_state;
-        let q_ls = s1.q_parachute();
-        let mesh = paradyn_canopy::CanopyMesh::generate(&cfg.canopy, &cfg.lines);
-        let folded = mesh.folded.clone();
-        let (o, v) = (s1.position(), s1.velocity());
-        let mut sys = crate::fsi::FsiSystem::new(
-            cfg,
-            &cfg.fsi,
-            &inputs,
-            mesh,
-            &folded,
-            o.into(),
-            v.into(),
-            cfg.wind.velocity_mps,
-            crate::fsi::PayloadMode::Free,
-            &[],
-            &q_ls,
-        )?;
-        sys.payload_body = Some(crate::fsi::RigidPayload::new(
-            &model,
-            s1.q_payload(),
-            s1.omega_payload(),
-        ));
-        ch.log(
-            &mut rec,
-            s1.t,
-            LogLevel::Info,
-            &format!(
-                "line stretch: coupled phase from t = {:.3} s at {:.1} m/s",
-                s1.t,
-                v.norm()
-            ),
-        );
-        let cap = match fidelity {
-            Fidelity::Hybrid => cfg.drop.max_coupled_s,
-            _ => (inputs.flight.max_time_s - s1.t).max(1e-3),
-        };
-        let mut handoff = Handoff::new(&cfg.drop);
-        let mut steady = false;
-        let mut landed_at: Option<(f64, [f64; 2])> = None;
-        let mut coupled_rows: Vec<Row> = Vec::new();
-        let nose = inputs.payload.nose_distance_m();
-        let mut frec =
-            crate::fsi_out::FsiRecorder::attach(ctx, rec, "inflation.csv", Some(ch.log_channel()))?;
-        let run = crate::inflate_cmd::run_inflation(
-            &mut sys,
-            &cfg.fsi,
-            cap,
-            cfg.inflate.dt_max_s,
-            s1.t,
-            ctx,
-            &mut frec,
-            |sys, r, row| {
-                if let Some(row) = row {
-                    coupled_rows.push(row_of_fsi(row, sys, &q_ls));
-                }
-                match fidelity {
-                    Fidelity::Hybrid => {
-                        steady = handoff.steady(sys, r);
-                        steady
-                    }
-                    _ => {
-                        let b = sys.payload_body.as_ref().expect("rigid payload");
-                        let nose_z = sys.o_m[2] + (b.q * Vec3::x()).z * nose;
-                        if nose_z <= 0.0 {
-                            landed_at = Some((s1.t + r.t_s, [sys.o_m[0], sys.o_m[1]]));
-                        }
-                        landed_at.is_some()
-                    }
-                }
-            },
-        )?;
-        rec = frec.detach()?;
-        obs.rows.extend(coupled_rows.iter().copied());
-        let rho = sys.fluid.ambient().rho;
-        let fig = crate::inflate_cmd::inflation_figures(&run.rows, rho);
-        let t2 = s1.t + sys.time_s();
-        fsi_summary.insert("fsi_start_time_s".into(), json!(s1.t));
-        fsi_summary.insert("fsi_end_time_s".into(), json!(t2));
-        fsi_summary.insert("fsi_coupled_steps".into(), json!(run.steps));
-        fsi_summary.insert("fsi_fill_time_s".into(), json!(fig.fill_time_s - s1.t));
-        fsi_summary.insert("inflation_time_s".into(), json!(fig.fill_time_s - s1.t));
-        fsi_summary.insert("peak_opening_force_n".into(), json!(fig.peak_line_force_n));
-        fsi_summary.insert("fsi_peak_line_force_n".into(), json!(fig.peak_line_force_n));
-        fsi_summary.insert("fsi_wall_time_s".into(), json!(run.wall));
-        failure = run.failure.clone();
-        let peak = fig.peak_line_force_n.max(o1.max_line_force_n);
-        let peak_t = if fig.peak_line_force_n >= o1.max_line_force_n {
-            fig.peak_line_force_t_s
-        } else {
-            o1.max_line_force_time_s
-        };
-        let s2 = flight_state_of(t2, &sys, &q_ls);
-        if failure.is_none() && !run.interrupted && fidelity == Fidelity::Hybrid {
-            // 3. Hand over to the 9DOF table model, fully inflated, from the coupled state.
-            fsi_summary.insert("handoff_time_s".into(), json!(t2));
-            fsi_summary.insert("handoff_steady".into(), json!(steady));
-            ch.log(
-                &mut rec,
-                t2,
-                LogLevel::Info,
-                &format!(
-                    "hand-off to the table model at t = {t2:.3} s ({})",
-                    if steady {
-                        "drag coefficient steady"
-                    } else {
-                        "coupled-phase limit drop.max_coupled_s"
-                    }
-                ),
-            );
-            let mut s2 = s2;
-            s2.line_stretch_time_s = Some(t2 - inputs.flight.inflation.fill_time_s);
-            obs.stop_at_line_stretch = false;
-            let o3 = simulate_from(&model, &RunSettings::from_params(&inputs.flight), s2, |s| {
-                obs.observe(&mut rec, s)
-            });
-            if let Some(e) = obs.write_error.take() {
-                return Err(out(e));
-            }
-            outcome = o3;
-            outcome.line_stretch_time_s = o1.line_stretch_time_s;
-            if peak > outcome.max_line_force_n {
-                outcome.max_line_force_n = peak;
-                outcome.max_line_force_time_s = peak_t;
-            }
-        } else if failure.is_none() && !run.interrupted {
-            // fsi: the coupled phase was the rest of the flight.
-            fsi_summary.insert("handoff_time_s".into(), json!(null));
-            let landed = landed_at.is_some();
-            outcome = Outcome {
-                reason: if landed {
-                    StopReason::Landed
-                } else {
-                    StopReason::MaxTime
-                },
-                landed,
-                landing_time_s: landed_at.map(|l| l.0),
-                landing_position_m: landed_at.map(|l| l.1),
-                steps: o1.steps,
-                rejected_steps: o1.rejected_steps,
-                rhs_evaluations: o1.rhs_evaluations,
-                max_line_force_n: peak,
-                max_line_force_time_s: peak_t,
-                line_stretch_time_s: o1.line_stretch_time_s,
-                steady_descent_velocity_mps: last_50_m_descent_rate(&obs.rows),
-                final_state: s2,
-                deployment: o1.deployment,
-            };
-        } else if run.interrupted {
-            outcome.reason = StopReason::Stopped;
-        }
-    }
-    let wall = start.elapsed().as_secs_f64();
-    let mut summary = flight_summary(&inputs, &outcome, wall);
-    let check = classify(&outcome, &model, &LandingBounds::default());
-    add_landing_check(&mut summary, &check);
-    if let serde_json::Value::Object(m) = &mut summary {
-        m.insert("fidelity".into(), json!(name));
-        m.insert("coupling_method".into(), json!(name_of(cfg)));
-        m.extend(fsi_summary);
-        m.insert("diverged".into(), json!(failure.is_some()));
-    }
-    let mut rows = obs.rows;
-    let t_last = rows.last().map_or(0.0, |r| r.t_s);
-    let (level, msg, failed) = match &failure {
-        Some(f) => (
-            LogLevel::Error,
-            format!("coupled phase diverged: {f}"),
-            true,
-        ),
-        None => stop_message(&outcome, &check, inputs.flight.max_time_s),
-    };
-    ch.log(&mut rec, t_last, level, &msg);
-    rec.finish().map_err(out)?;
-    rows.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
-    // A coupled-phase row at the hand-over instant gives way to the flight sample there.
-    rows.dedup_by(|later, earlier| {
-        let same = later.t_s == earlier.t_s;
-        if same {
-            *earlier = *later;
-        }
-        same
-    });
-    write_flight_tables(ctx, &rows, cfg.output.plots)?;
-    ctx.write_json("summary.json", &summary)?;
-    match (failure, outcome.reason) {
-        (Some(f), _) => Err(SimError::Diverged(f)),
-        (None, StopReason::Stopped) => Err(SimError::Interrupted),
-        (None, StopReason::NonFinite { .. }) => Err(SimError::Diverged(msg)),
-        _ if failed => Err(SimError::Failed(msg)),
-        _ => Ok(summary),
-    }
-}
-
-/// The coupling method of the coupled drop (the config's, else the penalty).
-fn name_of(cfg: &Config) -> &'static str {
-    match cfg
-        .fsi
-        .coupling
-        .method_or(paradyn_coupling::Method::Penalty)
-    {
-        paradyn_coupling::Method::Penalty => "penalty",
-        paradyn_coupling::Method::Embedded => "embedded",
-    }
-}
-
-/// Mean vertical speed of O (positive down) over the last 50 m of altitude of `rows`, as the
-/// flight model reports it; `None` when the rows span less.
-fn last_50_m_descent_rate(rows: &[Row]) -> Option<f64> {
-    let last = rows.last()?;
-    let first = rows.iter().rev().find(|r| r.z_m >= last.z_m + 50.0)?;
-    let dt = last.t_s - first.t_s;
-    (dt > 0.0).then(|| (first.z_m - last.z_m) / dt)
-}
+mod coupled;
+use coupled::run_fsi_drop;

@@ -21,9 +21,16 @@
 //!    inflation, or a wind tunnel when the air moves instead);
 //! 6. the caller records (throttled).
 //!
-//! The canopy's mass lives only in the FEM; the payload is a point mass at O. This is the
-//! 3DOF payload variant of the loop: the full 9DOF model with FSI canopy loads is not wired
-//! (see docs/fsi.md).
+//! The canopy's mass lives only in the FEM. The payload is a point mass at O (`inflate`,
+//! `coeffs`), or, in the coupled drop, the 9DOF model's rigid payload ([`RigidPayload`]:
+//! attitude, rates and its own table loads under the line force at O).
+//!
+//! # Checkpoints
+//! Between two steps the system's whole dynamic state is [`FsiSnapshot`]: the fluid state and
+//! the coupling's sources waiting for the next fluid step, the structure's nodes, the penalty
+//! state, O and the payload body. Everything else (workspaces, node geometry, embedded walls,
+//! loads) is rebuilt inside each step, so a system built again with the same arguments and
+//! given a snapshot ([`FsiSystem::restore`]) steps on bit for bit.
 //!
 //! # The box
 //! The grid is a box around the canopy, centred on the O-apex axis of the starting shape, from
@@ -302,6 +309,67 @@ fn canopy_extent(mesh: &CanopyMesh, shape: &Shape) -> ([f64; 3], [f64; 3]) {
         }
     }
     (lo, hi)
+}
+
+/// The dynamic state of an [`FsiSystem`] between two steps (see the module docs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FsiSnapshot {
+    fluid: paradyn_fluid::State,
+    sources: paradyn_fluid::Sources,
+    structure: State,
+    penalty: paradyn_coupling::State,
+    o_m: [f64; 3],
+    v_o_mps: [f64; 3],
+    started: bool,
+    /// The rigid payload's attitude (body to world) and body rates, rad/s.
+    payload: Option<(paradyn_core::UnitQuat, Vec3)>,
+}
+
+impl FsiSystem {
+    /// The dynamic state, for a checkpoint.
+    pub fn snapshot(&self) -> FsiSnapshot {
+        FsiSnapshot {
+            fluid: self.fluid.state().clone(),
+            sources: self.fluid.sources().clone(),
+            structure: self.state.clone(),
+            penalty: self.penalty.state().clone(),
+            o_m: self.o_m,
+            v_o_mps: self.v_o_mps,
+            started: self.started,
+            payload: self.payload_body.as_ref().map(|b| (b.q, b.omega_b)),
+        }
+    }
+
+    /// Continue from a snapshot of a system built with the same arguments; a snapshot of
+    /// another grid, mesh or payload is refused (its sizes differ).
+    pub fn restore(&mut self, s: FsiSnapshot) -> Result<(), String> {
+        let cells = self.fluid.grid().n_cells();
+        let nodes = self.structure.nodes();
+        let sizes_ok = s.fluid.u.iter().all(|a| a.len() == cells)
+            && s.sources.power_w.len() == cells
+            && s.sources.force_n.iter().all(|a| a.len() == cells)
+            && s.structure.len() == nodes
+            && s.penalty.d.len() == self.penalty.state().d.len()
+            && s.payload.is_some() == self.payload_body.is_some();
+        if !sizes_ok {
+            return Err(format!(
+                "the coupled system's snapshot does not fit this system ({cells} fluid cells, \
+                 {nodes} structure nodes)"
+            ));
+        }
+        self.fluid.set_state(s.fluid);
+        *self.fluid.sources_mut() = s.sources;
+        self.state = s.structure;
+        self.penalty.set_state(s.penalty);
+        self.o_m = s.o_m;
+        self.v_o_mps = s.v_o_mps;
+        self.started = s.started;
+        if let (Some(b), Some((q, w))) = (self.payload_body.as_mut(), s.payload) {
+            b.q = q;
+            b.omega_b = w;
+        }
+        Ok(())
+    }
 }
 
 impl FsiSystem {

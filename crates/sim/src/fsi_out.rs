@@ -6,13 +6,13 @@ use paradyn_record::csv::CsvWriter;
 use paradyn_record::mcap::foxglove::{self, Log, LogLevel, Time};
 use paradyn_record::mcap::{ns_from_secs, schema_from_example, ChannelId, McapRecorder};
 use paradyn_record::vtk::{write_vtu, DataArray, Encoding, PvdSeries, UnstructuredMesh};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::fsi::{FsiStep, FsiSystem};
 use crate::{RunContext, SimError};
 
 /// One recorded step: a CSV row and a `/fsi/state` message.
-#[derive(Debug, Clone, Copy, Default, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct FsiRow {
     pub t_s: f64,
     pub alpha_deg: f64,
@@ -166,6 +166,15 @@ impl FsiRow {
     }
 }
 
+/// Where a coupled run's snapshot series stand (a checkpoint's part).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct RecorderState {
+    canopy: Vec<(f64, String)>,
+    fluid: Vec<(f64, String)>,
+    canopy_k: usize,
+    fluid_k: usize,
+}
+
 /// The open outputs of a coupled run.
 pub struct FsiRecorder {
     /// The MCAP record.
@@ -181,6 +190,16 @@ pub struct FsiRecorder {
 
 fn out(e: paradyn_record::Error) -> SimError {
     SimError::Output(e.to_string())
+}
+
+/// Register `/fsi/state` in `rec` (a resumed record copies messages onto it).
+pub fn state_channel(rec: &mut McapRecorder) -> Result<ChannelId, SimError> {
+    rec.add_channel(
+        "/fsi/state",
+        "paradyn.FsiState",
+        &schema_from_example("paradyn.FsiState", &FsiRow::default()).map_err(out)?,
+    )
+    .map_err(out)
 }
 
 impl FsiRecorder {
@@ -200,13 +219,7 @@ impl FsiRecorder {
         csv_name: &str,
         log: Option<ChannelId>,
     ) -> Result<Self, SimError> {
-        let state_ch = rec
-            .add_channel(
-                "/fsi/state",
-                "paradyn.FsiState",
-                &schema_from_example("paradyn.FsiState", &FsiRow::default()).map_err(out)?,
-            )
-            .map_err(out)?;
+        let state_ch = state_channel(&mut rec)?;
         let log_ch = match log {
             Some(c) => c,
             None => rec
@@ -225,6 +238,35 @@ impl FsiRecorder {
             canopy_k: 0,
             fluid_k: 0,
         })
+    }
+
+    /// The snapshot series so far.
+    pub fn state(&self) -> RecorderState {
+        RecorderState {
+            canopy: self.canopy_pvd.entries().to_vec(),
+            fluid: self.fluid_pvd.entries().to_vec(),
+            canopy_k: self.canopy_k,
+            fluid_k: self.fluid_k,
+        }
+    }
+
+    /// Continue a resumed run: the CSV holds `rows` again (the MCAP has its own copy, see
+    /// [`McapRecorder::copy_messages`]), the snapshot series `state` (later snapshot files
+    /// are written over).
+    pub fn resume(
+        &mut self,
+        ctx: &RunContext,
+        state: RecorderState,
+        rows: &[FsiRow],
+    ) -> Result<(), SimError> {
+        for r in rows {
+            self.csv.write_row(&r.cells()).map_err(out)?;
+        }
+        self.canopy_pvd = PvdSeries::resumed(ctx.path("canopy.pvd"), state.canopy).map_err(out)?;
+        self.fluid_pvd = PvdSeries::resumed(ctx.path("fluid.pvd"), state.fluid).map_err(out)?;
+        self.canopy_k = state.canopy_k;
+        self.fluid_k = state.fluid_k;
+        Ok(())
     }
 
     /// Record one row.

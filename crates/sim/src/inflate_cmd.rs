@@ -154,10 +154,58 @@ pub struct InflationRun {
     pub wall: f64,
 }
 
+/// The loop of [`run_inflation`] between two steps: what a checkpoint of a coupled run holds
+/// besides the system itself.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct LoopState {
+    /// Coupled steps so far.
+    pub steps: usize,
+    /// Index of the next due canopy snapshot.
+    pub k_canopy: usize,
+    /// Index of the next due fluid snapshot.
+    pub k_fluid: usize,
+    /// Recorded rows so far.
+    pub rows: Vec<FsiRow>,
+    /// Largest penetration so far, m.
+    pub max_pen: f64,
+    /// Most structural substeps in a step so far.
+    pub max_sub: usize,
+    /// Wall time of the run's earlier parts (before a resume), s.
+    pub wall_s: f64,
+}
+
+/// What the caller of [`run_inflation`] does around each step. Any
+/// `FnMut(&FsiSystem, &FsiStep, Option<&FsiRow>) -> bool` is a hook whose [`StepHook::step`]
+/// it is.
+pub trait StepHook {
+    /// After every step, with the step and the row recorded in it (if any): true ends the
+    /// run (its goal is reached).
+    fn step(&mut self, sys: &FsiSystem, r: &FsiStep, row: Option<&FsiRow>) -> bool;
+
+    /// Between two steps (after a step that did not end the run, its snapshots written),
+    /// with the loop's state and the recorder: where checkpoints are written. `stopping`: the
+    /// run stops here (Ctrl-C, SIGTERM). `Ok(true)` pauses the run (it stops as interrupted).
+    fn between(
+        &mut self,
+        _sys: &FsiSystem,
+        _lp: &LoopState,
+        _rec: &mut FsiRecorder,
+        _stopping: bool,
+    ) -> Result<bool, SimError> {
+        Ok(false)
+    }
+}
+
+impl<F: FnMut(&FsiSystem, &FsiStep, Option<&FsiRow>) -> bool> StepHook for F {
+    fn step(&mut self, sys: &FsiSystem, r: &FsiStep, row: Option<&FsiRow>) -> bool {
+        self(sys, r, row)
+    }
+}
+
 /// Advance `sys` to its time `t_end` (s) in coupled steps of at most `dt_max`, recording rows
 /// (times plus `t_offset`) and snapshots into `rec`; stops early on a fault, on Ctrl-C, or
-/// when `until` (called after every step with the step and the row recorded in it, if any)
-/// returns true.
+/// when the hook ends or pauses it. `resume`: the loop's state at a checkpoint the system was
+/// restored to (the opening snapshots are then not written again).
 #[allow(clippy::too_many_arguments)]
 pub fn run_inflation(
     sys: &mut FsiSystem,
@@ -167,28 +215,35 @@ pub fn run_inflation(
     t_offset: f64,
     ctx: &RunContext,
     rec: &mut FsiRecorder,
-    mut until: impl FnMut(&FsiSystem, &FsiStep, Option<&FsiRow>) -> bool,
+    resume: Option<LoopState>,
+    hook: &mut impl StepHook,
 ) -> Result<InflationRun, SimError> {
     let (s0, dc) = (sys.reference_area_m2, sys.reference_length_m);
     let start = std::time::Instant::now();
-    rec.canopy_snapshot(ctx, sys)?;
-    if fsi.fluid_snapshots > 0 {
-        rec.fluid_snapshot(ctx, &sys.fluid)?;
-    }
+    let mut lp = match resume {
+        Some(lp) => lp,
+        None => {
+            rec.canopy_snapshot(ctx, sys)?;
+            if fsi.fluid_snapshots > 0 {
+                rec.fluid_snapshot(ctx, &sys.fluid)?;
+            }
+            LoopState {
+                k_canopy: 1,
+                k_fluid: 1,
+                ..LoopState::default()
+            }
+        }
+    };
     ctx.progress.start("inflate", 1000.0);
-    let started = std::time::Instant::now();
-    let (mut k_canopy, mut k_fluid) = (1usize, 1usize);
-    let mut rows: Vec<FsiRow> = Vec::new();
-    let mut steps = 0usize;
+    let (started, steps0, wall0) = (std::time::Instant::now(), lp.steps, lp.wall_s);
     let mut failure: Option<String> = None;
     let mut interrupted = false;
-    let mut max_pen = 0.0f64;
-    let mut max_sub = 0usize;
     while sys.time_s() < t_end * (1.0 - 1e-12) {
         let r = sys.step(dt_max.min(t_end - sys.time_s()));
-        steps += 1;
-        max_pen = max_pen.max(r.coupling.max_penetration_m);
-        max_sub = max_sub.max(r.substeps);
+        lp.steps += 1;
+        let steps = lp.steps;
+        lp.max_pen = lp.max_pen.max(r.coupling.max_penetration_m);
+        lp.max_sub = lp.max_sub.max(r.substeps);
         if let Some(f) = r.fault {
             failure = Some(format!(
                 "{f} at t = {:.6} s, step {steps} (fluid cell {:?}, structure node {:?})",
@@ -200,32 +255,34 @@ pub fn run_inflation(
             let mut row = FsiRow::of(sys, &r, 0.0, s0, dc);
             row.t_s += t_offset;
             rec.row(&row)?;
-            rows.push(row);
+            lp.rows.push(row);
         }
-        let done = until(sys, &r, rows.last().filter(|_| recorded));
+        let done = hook.step(sys, &r, lp.rows.last().filter(|_| recorded));
         let frac = sys.time_s() / t_end;
-        if snapshot_due(fsi.canopy_snapshots, k_canopy, frac) {
+        if snapshot_due(fsi.canopy_snapshots, lp.k_canopy, frac) {
             rec.canopy_snapshot(ctx, sys)?;
-            k_canopy += 1;
+            lp.k_canopy += 1;
         }
-        if snapshot_due(fsi.fluid_snapshots, k_fluid, frac) {
+        if snapshot_due(fsi.fluid_snapshots, lp.k_fluid, frac) {
             rec.fluid_snapshot(ctx, &sys.fluid)?;
-            k_fluid += 1;
+            lp.k_fluid += 1;
         }
+        let rate = (steps - steps0) as f64 / started.elapsed().as_secs_f64().max(1e-9);
         ctx.progress.update(
             1000.0 * frac.min(1.0),
             &format!(
-                "t = {:.3} s, altitude {:.0} m, area {:.1} m2, {:.1} coupled steps/s",
-                sys.time_s(),
+                "t = {:.3} s, altitude {:.0} m, area {:.1} m2, {rate:.1} coupled steps/s",
+                sys.time_s() + t_offset,
                 sys.o_m[2],
-                rows.last().map_or(0.0, |r| r.projected_area_m2),
-                steps as f64 / started.elapsed().as_secs_f64().max(1e-9)
+                lp.rows.last().map_or(0.0, |r| r.projected_area_m2),
             ),
         );
         if failure.is_some() || done {
             break;
         }
-        if ctx.interrupted() {
+        let stopping = ctx.interrupted();
+        lp.wall_s = wall0 + start.elapsed().as_secs_f64();
+        if hook.between(sys, &lp, rec, stopping)? || stopping {
             interrupted = true;
             break;
         }
@@ -237,14 +294,14 @@ pub fn run_inflation(
     if fsi.fluid_snapshots > 1 {
         rec.fluid_snapshot(ctx, &sys.fluid)?;
     }
-    let wall = start.elapsed().as_secs_f64();
+    let wall = wall0 + start.elapsed().as_secs_f64();
     Ok(InflationRun {
-        rows,
-        steps,
+        rows: lp.rows,
+        steps: lp.steps,
         failure,
         interrupted,
-        max_pen,
-        max_sub,
+        max_pen: lp.max_pen,
+        max_sub: lp.max_sub,
         wall,
     })
 }
@@ -307,7 +364,8 @@ impl Scenario for InflateScenario {
             0.0,
             ctx,
             &mut rec,
-            |_, _, _| false,
+            None,
+            &mut |_: &FsiSystem, _: &FsiStep, _: Option<&FsiRow>| false,
         )?;
         let fig = inflation_figures(&rows, rho);
         let q_ls = 0.5 * rho * ip.speed_mps * ip.speed_mps;
