@@ -344,4 +344,28 @@ fn a_coupled_drop_resumes_bit_identically_in_each_phase() {
     let o = run(&["resume", c.to_str().unwrap(), "--quiet"]);
     common::ok(&o);
     same_coupled_outputs(&a, &c);
+    // SIGKILL in the coupled phase after a wall-clock checkpoint (every second here; the
+    // setting changes when checkpoints are written, never the numbers).
+    let k = d.join("k");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_paradyn"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["drop", "--quiet", "--out", k.to_str().unwrap()])
+        .args(extra)
+        .args(["--set", "output.checkpoint_wall_interval_s=1"])
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while !k.join("checkpoint.bin").exists() && t0.elapsed().as_secs() < 120 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(
+        !k.join("summary.json").exists(),
+        "the run finished before it was killed"
+    );
+    assert!(k.join("run.mcap.partial").exists());
+    common::ok(&run(&["resume", k.to_str().unwrap(), "--quiet"]));
+    same_coupled_outputs(&a, &k);
 }

@@ -194,6 +194,17 @@ pub trait StepHook {
     ) -> Result<bool, SimError> {
         Ok(false)
     }
+
+    /// The progress bar's label.
+    fn label(&self) -> &'static str {
+        "inflate"
+    }
+
+    /// The fraction of the run done (0-1), for the progress bar and its time estimate; by
+    /// default the simulated time's fraction `t_frac`.
+    fn fraction(&self, _sys: &FsiSystem, t_frac: f64) -> f64 {
+        t_frac
+    }
 }
 
 impl<F: FnMut(&FsiSystem, &FsiStep, Option<&FsiRow>) -> bool> StepHook for F {
@@ -234,7 +245,7 @@ pub fn run_inflation(
             }
         }
     };
-    ctx.progress.start("inflate", 1000.0);
+    ctx.progress.start(hook.label(), 1000.0);
     let (started, steps0, wall0) = (std::time::Instant::now(), lp.steps, lp.wall_s);
     let mut failure: Option<String> = None;
     let mut interrupted = false;
@@ -269,7 +280,7 @@ pub fn run_inflation(
         }
         let rate = (steps - steps0) as f64 / started.elapsed().as_secs_f64().max(1e-9);
         ctx.progress.update(
-            1000.0 * frac.min(1.0),
+            1000.0 * hook.fraction(sys, frac).clamp(0.0, 1.0),
             &format!(
                 "t = {:.3} s, altitude {:.0} m, area {:.1} m2, {rate:.1} coupled steps/s",
                 sys.time_s() + t_offset,

@@ -72,6 +72,10 @@ pub struct OutputParams {
     /// `paradyn resume`); 0 writes checkpoints only on SIGINT, SIGTERM, SIGHUP and
     /// `--stop-after`. Default 30.
     pub checkpoint_interval_s: f64,
+    /// Also a checkpoint after this much wall-clock time, s, in a coupled drop's coupled phase
+    /// (minutes to hours per simulated second); 0: none. Default 600. Checkpoints never change
+    /// the numbers, so the run stays deterministic.
+    pub checkpoint_wall_interval_s: f64,
 }
 
 impl Default for OutputParams {
@@ -80,6 +84,7 @@ impl Default for OutputParams {
             plots: true,
             mcap_every: 1,
             checkpoint_interval_s: 30.0,
+            checkpoint_wall_interval_s: 600.0,
         }
     }
 }
@@ -101,6 +106,16 @@ impl Validate for Config {
                 format!(
                     "must be 0 (only on a stop) or within [0.001, 1e6] s, got {}",
                     paradyn_core::error::check::num(ci)
+                ),
+            ));
+        }
+        let cw = self.output.checkpoint_wall_interval_s;
+        if !(cw == 0.0 || (1.0..=1e6).contains(&cw)) {
+            return Err(InputError::new(
+                "output.checkpoint_wall_interval_s",
+                format!(
+                    "must be 0 (none) or within [1, 1e6] s, got {}",
+                    paradyn_core::error::check::num(cw)
                 ),
             ));
         }

@@ -182,6 +182,11 @@ struct CoupledHook<'a> {
     /// Time of line stretch (the coupled system's time zero), s.
     t0: f64,
     nose_m: f64,
+    /// Altitude of O at line stretch, m.
+    z_ls_m: f64,
+    /// Wall-clock checkpoint interval, s (0: none), and the last checkpoint's instant.
+    wall_every_s: f64,
+    last_wall: Instant,
     ctx: &'a RunContext,
     ck: Checkpoints<'a>,
     /// The release phase's trajectory rows and sample count.
@@ -210,6 +215,18 @@ impl StepHook for CoupledHook<'_> {
         }
     }
 
+    fn label(&self) -> &'static str {
+        "coupled"
+    }
+
+    /// hybrid: the coupled phase's time limit; fsi: the altitude lost since line stretch.
+    fn fraction(&self, sys: &FsiSystem, t_frac: f64) -> f64 {
+        match self.fidelity {
+            Fidelity::Hybrid => t_frac,
+            _ => 1.0 - sys.o_m[2] / self.z_ls_m.max(1e-9),
+        }
+    }
+
     fn between(
         &mut self,
         sys: &FsiSystem,
@@ -220,10 +237,13 @@ impl StepHook for CoupledHook<'_> {
         let ck = &mut self.ck;
         let t = self.t0 + sys.time_s();
         let pause = ck.stop_after_s.is_some_and(|x| t >= x - 1e-9);
+        let wall_due =
+            self.wall_every_s > 0.0 && self.last_wall.elapsed().as_secs_f64() >= self.wall_every_s;
         let periodic = ck.every_s > 0.0 && t >= ck.next_s - 1e-9;
         if periodic {
             ck.schedule_after(t);
         }
+        let periodic = periodic || wall_due;
         if !(pause || periodic || stopping) {
             return Ok(false);
         }
@@ -248,6 +268,7 @@ impl StepHook for CoupledHook<'_> {
             handed_off: None,
         };
         crate::checkpoint::write(self.ctx, "drop", ck.config_toml, t, &state)?;
+        self.last_wall = Instant::now();
         ck.paused |= pause;
         Ok(pause)
     }
@@ -413,6 +434,9 @@ pub(super) fn run_fsi_drop(
             q_ls,
             t0: s1.t,
             nose_m: inputs.payload.nose_distance_m(),
+            z_ls_m: s1.position().z,
+            wall_every_s: op.checkpoint_wall_interval_s,
+            last_wall: Instant::now(),
             ctx,
             ck,
             flight_rows: Vec::new(),
