@@ -4,6 +4,7 @@
 //! - `mesh`: regenerate the committed default canopy meshes in `meshes/`;
 //! - `regen`: `mesh`, and rewrite `solver-configs/paper-dgb.toml` from the built-in default;
 //! - `bench`: run every criterion benchmark;
+//! - `samples`: write the record crate's sample MCAP, VTK and PNG files to `runs/samples/`;
 //! - `validate`: run the default scenarios and print their summaries.
 
 use std::path::PathBuf;
@@ -47,6 +48,31 @@ fn main() -> Result<()> {
                 .env("PARADYN_REGEN", "1"))
         }
         "bench" => run(Command::new("cargo").args(["bench", "--workspace"])),
+        "samples" => {
+            // The record crate's sample files (MCAP, VTK, PNG) for review in other readers
+            // (Foxglove, the mcap CLI, ParaView, an image viewer), in runs/samples/.
+            let dir = root().join("runs/samples");
+            let mut c = Command::new("cargo");
+            c.args([
+                "test",
+                "--package",
+                "paradyn-record",
+                "--lib",
+                "--",
+                "--ignored",
+            ])
+            .args(["--exact", "mcap::tests::sample_records_for_review"])
+            .args([
+                "vtk::tests::sample_files_for_review",
+                "plot::tests::sample_plots_for_review",
+            ])
+            .env("PARADYN_MCAP_SAMPLES", dir.join("mcap"))
+            .env("PARADYN_VTK_SAMPLES", dir.join("vtk"))
+            .env("PARADYN_PLOT_SAMPLES", dir.join("plot"));
+            run(&mut c)?;
+            println!("samples written to {}", dir.display());
+            Ok(())
+        }
         "validate" => {
             for cmd in ["drop", "stability", "fluid", "mesh"] {
                 let out = format!("runs/validate-{cmd}");
@@ -54,6 +80,6 @@ fn main() -> Result<()> {
             }
             Ok(())
         }
-        _ => bail!("usage: cargo xtask <ci|mesh|regen|bench|validate>"),
+        _ => bail!("usage: cargo xtask <ci|mesh|regen|bench|samples|validate>"),
     }
 }

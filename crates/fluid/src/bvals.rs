@@ -64,7 +64,7 @@ pub fn fill_ghosts(
     w: [f64; 3],
     wp: &mut [Vec<f64>; NVAR],
 ) {
-    let ptrs: [Ptr; NVAR] = std::array::from_fn(|v| Ptr::new(&mut wp[v]));
+    let ptrs: [Ptr<'_>; NVAR] = wp.each_mut().map(|x| Ptr::new(x));
     let [nx, ny, nz] = grid.dims();
     let [px, py, _] = grid.padded_dims();
     let g = NGHOST as isize;

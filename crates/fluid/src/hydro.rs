@@ -170,7 +170,7 @@ struct Ctx<'a> {
     w: [f64; 3],
     dt: f64,
     wp: [&'a [f64]; NVAR],
-    u: [Ptr; NVAR],
+    u: [Ptr<'a>; NVAR],
     /// Embedded walls (padded masks): faces open (1) or blocked (0) per axis, and the slopes
     /// kept (1) or zeroed (0) beside a wall. `None` without walls.
     open: Option<[&'a [f64]; 3]>,
@@ -555,7 +555,7 @@ impl Fluid {
     }
 
     fn ctx(&mut self, w: [f64; 3], dt: f64) -> Ctx<'_> {
-        let u = std::array::from_fn(|v| Ptr::new(&mut self.state.u[v]));
+        let u = self.state.u.each_mut().map(|x| Ptr::new(x));
         let wp: [&[f64]; NVAR] = std::array::from_fn(|v| &self.work.w[v][..]);
         let walls = &self.walls;
         let (open, keep) = if walls.active() {
@@ -587,7 +587,7 @@ impl Fluid {
         let grid = &self.grid;
         let gamma = self.params.gamma;
         let u = &self.state.u;
-        let wp: [Ptr; NVAR] = std::array::from_fn(|v| Ptr::new(&mut self.work.w[v]));
+        let wp: [Ptr<'_>; NVAR] = self.work.w.each_mut().map(|x| Ptr::new(x));
         let avx2 = self.work.avx2;
         self.work.slabs[..nz]
             .par_iter_mut()
@@ -730,7 +730,7 @@ impl Fluid {
         if !gravity && src.is_none() && !check {
             return SlabStats::default();
         }
-        let u: [Ptr; NVAR] = std::array::from_fn(|v| Ptr::new(&mut self.state.u[v]));
+        let u: [Ptr<'_>; NVAR] = self.state.u.each_mut().map(|x| Ptr::new(x));
         let wp: [&[f64]; NVAR] = std::array::from_fn(|v| &self.work.w[v][..]);
         let avx2 = self.work.avx2;
         self.work.slabs[..nz]
@@ -833,7 +833,7 @@ fn prim_slab(
     gamma: f64,
     w: [f64; 3],
     u: &[Vec<f64>; NVAR],
-    wp: [Ptr; NVAR],
+    wp: [Ptr<'_>; NVAR],
     k: usize,
     tmp: &mut [f64],
 ) -> SlabStats {
@@ -1368,7 +1368,7 @@ fn final_slab(
     gravity: bool,
     centred: bool,
     src: Option<&Sources>,
-    u: [Ptr; NVAR],
+    u: [Ptr<'_>; NVAR],
     wp: [&[f64]; NVAR],
     k: usize,
     tmp: &mut [f64],
@@ -1382,7 +1382,8 @@ fn final_slab(
         for i in 0..nx {
             let c = grid.idx(i, j, k);
             // SAFETY: cell c is accessed by this slab task only.
-            let mut q: [f64; NVAR] = std::array::from_fn(|v| unsafe { u[v].read(c) });
+            let rd = |v: usize| unsafe { u[v].read(c) };
+            let mut q: [f64; NVAR] = [rd(0), rd(1), rd(2), rd(3), rd(4)];
             let mut changed = false;
             if gravity {
                 let p = grid.pidx(i as isize, j as isize, k as isize);
@@ -1493,7 +1494,7 @@ mod avx2 {
         gamma: f64,
         w: [f64; 3],
         u: &[Vec<f64>; NVAR],
-        wp: [Ptr; NVAR],
+        wp: [Ptr<'_>; NVAR],
         k: usize,
         tmp: &mut [f64],
     ) -> SlabStats {
@@ -1510,7 +1511,7 @@ mod avx2 {
         gravity: bool,
         centred: bool,
         src: Option<&Sources>,
-        u: [Ptr; NVAR],
+        u: [Ptr<'_>; NVAR],
         wp: [&[f64]; NVAR],
         k: usize,
         tmp: &mut [f64],

@@ -3,22 +3,25 @@
 //! of different tasks are disjoint.
 
 /// Pointer to the start of an `f64` array that tasks access at disjoint indices.
+/// It borrows the array mutably for `'a`, so no slice it hands out outlives the array.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Ptr {
+pub(crate) struct Ptr<'a> {
     p: *mut f64,
     len: usize,
+    _borrow: std::marker::PhantomData<&'a mut [f64]>,
 }
 
 // SAFETY: the pointer is only dereferenced at indices that no other task touches at the same
 // time (documented at each use), and the array outlives the parallel region.
-unsafe impl Send for Ptr {}
-unsafe impl Sync for Ptr {}
+unsafe impl Send for Ptr<'_> {}
+unsafe impl Sync for Ptr<'_> {}
 
-impl Ptr {
-    pub(crate) fn new(v: &mut [f64]) -> Self {
+impl<'a> Ptr<'a> {
+    pub(crate) fn new(v: &'a mut [f64]) -> Self {
         Self {
             p: v.as_mut_ptr(),
             len: v.len(),
+            _borrow: std::marker::PhantomData,
         }
     }
 
@@ -42,7 +45,7 @@ impl Ptr {
     /// No other task accesses `start..start + len` concurrently, and no other live reference
     /// overlaps it.
     #[inline(always)]
-    pub(crate) unsafe fn slice_mut<'a>(self, start: usize, len: usize) -> &'a mut [f64] {
+    pub(crate) unsafe fn slice_mut(self, start: usize, len: usize) -> &'a mut [f64] {
         assert!(start + len <= self.len);
         std::slice::from_raw_parts_mut(self.p.add(start), len)
     }

@@ -15,6 +15,53 @@ pub fn format_f64(x: f64) -> String {
     format!("{x:?}")
 }
 
+/// A row of a numeric table whose columns are a struct's fields, in declaration order: the
+/// header and the cells come from one list, so they cannot drift apart. Implement it with
+/// [`table_row!`](crate::table_row).
+pub trait TableRow {
+    /// The column names, in order.
+    const COLUMNS: &'static [&'static str];
+    /// The row's values, in [`COLUMNS`](Self::COLUMNS) order.
+    fn cells(&self) -> Vec<f64>;
+}
+
+/// Declares a struct of `f64` fields and its [`TableRow`] implementation: the columns are the
+/// field names in declaration order.
+///
+/// ```
+/// paradyn_record::table_row! {
+///     /// A sample.
+///     #[derive(Default)]
+///     pub struct Sample {
+///         pub t_s: f64,
+///         pub z_m: f64,
+///     }
+/// }
+/// use paradyn_record::csv::TableRow;
+/// assert_eq!(Sample::COLUMNS, ["t_s", "z_m"]);
+/// assert_eq!(Sample { t_s: 1.0, z_m: 2.0 }.cells(), [1.0, 2.0]);
+/// ```
+#[macro_export]
+macro_rules! table_row {
+    (
+        $(#[$meta:meta])*
+        $vis:vis struct $name:ident {
+            $( $(#[$fmeta:meta])* $fvis:vis $field:ident : f64 ),* $(,)?
+        }
+    ) => {
+        $(#[$meta])*
+        $vis struct $name {
+            $( $(#[$fmeta])* $fvis $field: f64 ),*
+        }
+        impl $crate::csv::TableRow for $name {
+            const COLUMNS: &'static [&'static str] = &[$(stringify!($field)),*];
+            fn cells(&self) -> Vec<f64> {
+                vec![$(self.$field),*]
+            }
+        }
+    };
+}
+
 /// One cell of a mixed row.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Cell<'a> {

@@ -69,9 +69,14 @@ pub fn auto_range(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
     if lo > hi {
         return (0.0, 1.0);
     }
-    if lo == hi {
-        let d = if lo == 0.0 { 1.0 } else { 0.05 * lo.abs() };
-        return (lo - d, hi + d);
+    // A constant series, or one that varies only by round-off (a swing angle of 1e-15 deg
+    // in a symmetric drop): shown as constant, about 0 when it is round-off about 0, so the
+    // ticks do not all read "0.0" / "-0.0".
+    let mag = lo.abs().max(hi.abs());
+    if hi - lo <= 1e-9 * mag.max(1.0) {
+        let c = if mag <= 1e-9 { 0.0 } else { 0.5 * (lo + hi) };
+        let d = if c == 0.0 { 1.0 } else { 0.05 * c.abs() };
+        return (c - d, c + d);
     }
     let pad = 0.05 * (hi - lo);
     (lo - pad, hi + pad)

@@ -22,6 +22,7 @@ use paradyn_flight::{
     StopReason,
 };
 use paradyn_planning::{classify, LandingBounds, LandingCheck, LandingStatus};
+use paradyn_record::csv::TableRow;
 use paradyn_record::mcap::foxglove::{self, FrameTransform, Log, LogLevel, Time};
 use paradyn_record::mcap::{ns_from_secs, schema_from_example, ChannelId, McapRecorder};
 use paradyn_record::plot::{line_plot, Series};
@@ -73,37 +74,39 @@ impl DropParams {
     }
 }
 
-/// One row of `trajectory.csv` and one `/flight/state` + `/flight/aero` pair.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct Row {
-    pub t_s: f64,
-    pub x_m: f64,
-    pub y_m: f64,
-    pub z_m: f64,
-    pub vx_mps: f64,
-    pub vy_mps: f64,
-    pub vz_mps: f64,
-    pub parachute_roll_deg: f64,
-    pub parachute_pitch_deg: f64,
-    pub parachute_yaw_deg: f64,
-    pub payload_roll_deg: f64,
-    pub payload_pitch_deg: f64,
-    pub payload_yaw_deg: f64,
-    pub parachute_p_rad_s: f64,
-    pub parachute_q_rad_s: f64,
-    pub parachute_r_rad_s: f64,
-    pub payload_p_rad_s: f64,
-    pub payload_q_rad_s: f64,
-    pub payload_r_rad_s: f64,
-    pub alpha_parachute_deg: f64,
-    pub alpha_payload_deg: f64,
-    pub airspeed_mps: f64,
-    pub line_force_n: f64,
-    pub canopy_force_n: f64,
-    pub payload_force_n: f64,
-    pub canopy_cd: f64,
-    pub canopy_cm: f64,
-    pub inflation: f64,
+paradyn_record::table_row! {
+    /// One row of `trajectory.csv` and one `/flight/state` + `/flight/aero` pair.
+    #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+    pub struct Row {
+        pub t_s: f64,
+        pub x_m: f64,
+        pub y_m: f64,
+        pub z_m: f64,
+        pub vx_mps: f64,
+        pub vy_mps: f64,
+        pub vz_mps: f64,
+        pub parachute_roll_deg: f64,
+        pub parachute_pitch_deg: f64,
+        pub parachute_yaw_deg: f64,
+        pub payload_roll_deg: f64,
+        pub payload_pitch_deg: f64,
+        pub payload_yaw_deg: f64,
+        pub parachute_p_rad_s: f64,
+        pub parachute_q_rad_s: f64,
+        pub parachute_r_rad_s: f64,
+        pub payload_p_rad_s: f64,
+        pub payload_q_rad_s: f64,
+        pub payload_r_rad_s: f64,
+        pub alpha_parachute_deg: f64,
+        pub alpha_payload_deg: f64,
+        pub airspeed_mps: f64,
+        pub line_force_n: f64,
+        pub canopy_force_n: f64,
+        pub payload_force_n: f64,
+        pub canopy_cd: f64,
+        pub canopy_cm: f64,
+        pub inflation: f64,
+    }
 }
 
 /// `/flight/state`: plain numbers for Foxglove's Plot panel.
@@ -313,31 +316,24 @@ pub fn row_of(s: &Sample) -> Row {
     }
 }
 
-/// Column names of [`Row`], in order.
-pub fn row_header() -> Vec<String> {
-    match serde_json::to_value(Row::default()) {
-        Ok(serde_json::Value::Object(m)) => m.keys().cloned().collect(),
-        _ => unreachable!("Row serialises to an object"),
-    }
-}
-
-/// The values of a row in [`row_header`] order.
-pub fn row_values(r: &Row) -> Vec<f64> {
-    match serde_json::to_value(r) {
-        Ok(serde_json::Value::Object(m)) => {
-            m.values().map(|v| v.as_f64().unwrap_or(f64::NAN)).collect()
+/// An angle series in (-180, 180] deg broken (a NaN point) where it wraps, so a spinning
+/// body's roll is drawn as a sawtooth inside the axes instead of lines across them.
+fn wrapped(points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(points.len());
+    for (i, &(t, a)) in points.iter().enumerate() {
+        if i > 0 && (a - points[i - 1].1).abs() > 180.0 {
+            out.push((t, f64::NAN));
         }
-        _ => unreachable!("Row serialises to an object"),
+        out.push((t, a));
     }
+    out
 }
 
 /// Write `trajectory.csv` and the plots of a flight.
 pub fn write_flight_tables(ctx: &RunContext, rows: &[Row], plots: bool) -> Result<(), SimError> {
     let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
-    let header = row_header();
-    let header_refs: Vec<&str> = header.iter().map(String::as_str).collect();
-    let table: Vec<Vec<f64>> = rows.iter().map(row_values).collect();
-    paradyn_record::csv::write_table(ctx.path("trajectory.csv"), &header_refs, &table)
+    let table: Vec<Vec<f64>> = rows.iter().map(TableRow::cells).collect();
+    paradyn_record::csv::write_table(ctx.path("trajectory.csv"), Row::COLUMNS, &table)
         .map_err(out)?;
     if !plots || rows.len() < 2 {
         return Ok(());
@@ -396,14 +392,14 @@ pub fn write_flight_tables(ctx: &RunContext, rows: &[Row], plots: bool) -> Resul
             "euler_parachute.png",
             pts(&|r| r.parachute_pitch_deg),
             pts(&|r| r.parachute_yaw_deg),
-            pts(&|r| r.parachute_roll_deg),
+            wrapped(pts(&|r| r.parachute_roll_deg)),
         ),
         (
             "payload",
             "euler_payload.png",
             pts(&|r| r.payload_pitch_deg),
             pts(&|r| r.payload_yaw_deg),
-            pts(&|r| r.payload_roll_deg),
+            wrapped(pts(&|r| r.payload_roll_deg)),
         ),
     ] {
         line_plot(
@@ -918,3 +914,43 @@ impl Scenario for DropScenario {
 
 mod coupled;
 use coupled::run_fsi_drop;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression: `trajectory.csv` came out with its columns sorted by name (through a
+    /// `serde_json::Map`), `t_s` at column 22; they follow the row's fields, as
+    /// docs/outputs.md lists them.
+    #[test]
+    fn trajectory_columns_are_not_sorted_by_name() {
+        assert_eq!(
+            Row::COLUMNS[..7],
+            ["t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps"]
+        );
+        assert_eq!(Row::COLUMNS.last(), Some(&"inflation"));
+        let r = Row {
+            t_s: 1.5,
+            z_m: 7.0,
+            inflation: 0.25,
+            ..Row::default()
+        };
+        let c = r.cells();
+        assert_eq!((c[0], c[3], c[c.len() - 1]), (1.5, 7.0, 0.25));
+        assert_eq!(c.len(), Row::COLUMNS.len());
+    }
+
+    /// Regression: the payload's spin (its roll) was drawn with lines across the whole axis
+    /// at every wrap from +180 to -180 deg.
+    #[test]
+    fn a_wrapping_angle_is_broken_at_the_wrap() {
+        let p = vec![(0.0, 170.0), (1.0, 179.0), (2.0, -172.0), (3.0, -160.0)];
+        let w = wrapped(p);
+        assert_eq!(w.len(), 5);
+        assert!(w[2].1.is_nan() && w[2].0 == 2.0);
+        assert_eq!((w[1].1, w[3].1), (179.0, -172.0));
+        // A series that does not wrap is unchanged.
+        let q = vec![(0.0, -10.0), (1.0, 10.0), (2.0, 120.0)];
+        assert_eq!(wrapped(q.clone()), q);
+    }
+}

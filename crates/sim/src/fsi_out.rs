@@ -2,7 +2,7 @@
 //! step to CSV and MCAP (`/fsi/state`), canopy snapshots (`.vtu` + `canopy.pvd`) and fluid
 //! snapshots (`.vti` + `fluid.pvd`).
 
-use paradyn_record::csv::CsvWriter;
+use paradyn_record::csv::{CsvWriter, TableRow};
 use paradyn_record::mcap::foxglove::{self, Log, LogLevel, Time};
 use paradyn_record::mcap::{ns_from_secs, schema_from_example, ChannelId, McapRecorder};
 use paradyn_record::vtk::{write_vtu, DataArray, Encoding, PvdSeries, UnstructuredMesh};
@@ -11,90 +11,40 @@ use serde::{Deserialize, Serialize};
 use crate::fsi::{FsiStep, FsiSystem};
 use crate::{RunContext, SimError};
 
-/// One recorded step: a CSV row and a `/fsi/state` message.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct FsiRow {
-    pub t_s: f64,
-    pub alpha_deg: f64,
-    pub altitude_m: f64,
-    pub x_m: f64,
-    pub y_m: f64,
-    pub vx_mps: f64,
-    pub vy_mps: f64,
-    pub vz_mps: f64,
-    pub speed_mps: f64,
-    pub projected_area_m2: f64,
-    pub drag_n: f64,
-    pub line_force_n: f64,
-    pub cd: f64,
-    pub cm: f64,
-    pub aero_force_x_n: f64,
-    pub aero_force_y_n: f64,
-    pub aero_force_z_n: f64,
-    pub moment_o_y_nm: f64,
-    pub max_penetration_m: f64,
-    pub max_pressure_pa: f64,
-    pub coupled_points: f64,
-    pub dt_s: f64,
-    pub substeps: f64,
+paradyn_record::table_row! {
+    /// One recorded step: a CSV row and a `/fsi/state` message.
+    #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+    pub struct FsiRow {
+        pub t_s: f64,
+        pub alpha_deg: f64,
+        pub altitude_m: f64,
+        pub x_m: f64,
+        pub y_m: f64,
+        pub vx_mps: f64,
+        pub vy_mps: f64,
+        pub vz_mps: f64,
+        pub speed_mps: f64,
+        pub projected_area_m2: f64,
+        pub drag_n: f64,
+        pub line_force_n: f64,
+        pub cd: f64,
+        pub cm: f64,
+        pub aero_force_x_n: f64,
+        pub aero_force_y_n: f64,
+        pub aero_force_z_n: f64,
+        pub moment_o_y_nm: f64,
+        pub max_penetration_m: f64,
+        pub max_pressure_pa: f64,
+        pub coupled_points: f64,
+        pub dt_s: f64,
+        pub substeps: f64,
+    }
 }
 
 /// CSV columns, in the order of [`FsiRow`].
-pub const COLUMNS: [&str; 23] = [
-    "t_s",
-    "alpha_deg",
-    "altitude_m",
-    "x_m",
-    "y_m",
-    "vx_mps",
-    "vy_mps",
-    "vz_mps",
-    "speed_mps",
-    "projected_area_m2",
-    "drag_n",
-    "line_force_n",
-    "cd",
-    "cm",
-    "aero_force_x_n",
-    "aero_force_y_n",
-    "aero_force_z_n",
-    "moment_o_y_nm",
-    "max_penetration_m",
-    "max_pressure_pa",
-    "coupled_points",
-    "dt_s",
-    "substeps",
-];
+pub const COLUMNS: &[&str] = <FsiRow as TableRow>::COLUMNS;
 
 impl FsiRow {
-    fn cells(&self) -> [f64; 23] {
-        [
-            self.t_s,
-            self.alpha_deg,
-            self.altitude_m,
-            self.x_m,
-            self.y_m,
-            self.vx_mps,
-            self.vy_mps,
-            self.vz_mps,
-            self.speed_mps,
-            self.projected_area_m2,
-            self.drag_n,
-            self.line_force_n,
-            self.cd,
-            self.cm,
-            self.aero_force_x_n,
-            self.aero_force_y_n,
-            self.aero_force_z_n,
-            self.moment_o_y_nm,
-            self.max_penetration_m,
-            self.max_pressure_pa,
-            self.coupled_points,
-            self.dt_s,
-            self.substeps,
-        ]
-    }
-
     /// The row of a step of `sys` at angle of attack `alpha_deg` (reference area `s0`,
     /// length `dc`). `C_D` and `C_m` use the speed of O relative to the ambient air; `C_m` is
     /// about the world y axis (the axis about which alpha grows for the tilted velocity of
@@ -226,7 +176,7 @@ impl FsiRecorder {
                 .add_foxglove_channel("/log", foxglove::LOG)
                 .map_err(out)?,
         };
-        let csv = CsvWriter::create(ctx.path(csv_name), &COLUMNS).map_err(out)?;
+        let csv = CsvWriter::create(ctx.path(csv_name), COLUMNS).map_err(out)?;
         std::fs::create_dir_all(ctx.path("vtk")).map_err(|e| SimError::Output(e.to_string()))?;
         Ok(Self {
             rec,
@@ -356,12 +306,30 @@ mod tests {
             t_s: 1.0,
             ..FsiRow::default()
         };
-        let v = serde_json::to_value(row).unwrap();
-        let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
-        let mut cols = COLUMNS.to_vec();
-        keys.sort_unstable();
-        cols.sort_unstable();
-        assert_eq!(keys, cols);
+        // The serialised text keeps the struct's field order (a `serde_json::Value` would
+        // sort the keys): every column appears once as a key, in the CSV's order.
+        let text = serde_json::to_string(&row).unwrap();
+        let n_keys = serde_json::to_value(row)
+            .unwrap()
+            .as_object()
+            .unwrap()
+            .len();
+        assert_eq!(n_keys, COLUMNS.len(), "{text}");
+        let at: Vec<usize> = COLUMNS
+            .iter()
+            .map(|c| {
+                text.find(&format!("\"{c}\":"))
+                    .unwrap_or_else(|| panic!("column {c} is not a field: {text}"))
+            })
+            .collect();
+        for (w, c) in at.windows(2).zip(COLUMNS.windows(2)) {
+            assert!(
+                w[0] < w[1],
+                "column {} comes before {} in the CSV, not in the row",
+                c[0],
+                c[1]
+            );
+        }
         assert_eq!(row.cells()[0], 1.0);
         assert_eq!(row.cells().len(), COLUMNS.len());
     }

@@ -478,13 +478,14 @@ fn scene_update_round_trips() {
 }
 
 /// Writes sample records to `$PARADYN_MCAP_SAMPLES` (a finished one and one dropped
-/// unfinished) for checking with other readers; a no-op otherwise.
+/// unfinished) for checking with other readers (`cargo xtask samples`).
 #[test]
+#[ignore = "writes files for review by other readers: cargo xtask samples"]
 fn sample_records_for_review() {
-    let Some(dir) = std::env::var_os("PARADYN_MCAP_SAMPLES") else {
-        return;
-    };
-    let dir = std::path::PathBuf::from(dir);
+    let dir = std::path::PathBuf::from(
+        std::env::var_os("PARADYN_MCAP_SAMPLES")
+            .expect("set PARADYN_MCAP_SAMPLES to the output folder"),
+    );
     std::fs::create_dir_all(&dir).unwrap();
     let mut rec = McapRecorder::create(dir.join("finished.mcap")).unwrap();
     write_sample(&mut rec);

@@ -145,6 +145,21 @@ fn auto_range_cases() {
     assert_eq!((lo, hi), (-0.5, 10.5));
 }
 
+/// Regression (euler_parachute.png of the default drop): round-off about zero gave an axis
+/// 1e-15 wide whose ticks all read "0.0" / "-0.0"; round-off about a value is that value.
+#[test]
+fn round_off_gets_a_readable_axis() {
+    assert_eq!(auto_range([1e-15, -2e-15, 0.0]), (-1.0, 1.0));
+    let (lo, hi) = auto_range([9.35, 9.35 + 1e-13, 9.35 - 1e-13]);
+    assert!(
+        (lo - 0.95 * 9.35).abs() < 1e-9 && (hi - 1.05 * 9.35).abs() < 1e-9,
+        "{lo} {hi}"
+    );
+    // A small but real variation keeps its own range.
+    let (lo, hi) = auto_range([0.0, 1e-6]);
+    assert!(lo < 0.0 && hi > 1e-6 && hi - lo < 2e-6, "{lo} {hi}");
+}
+
 #[test]
 fn scatter_plot_with_ellipse_polyline_and_target() {
     let dir = tempfile::tempdir().unwrap();
@@ -202,13 +217,14 @@ fn ellipse_outline_is_closed_and_rotated() {
     assert!((o[4].0 - o[0].0).abs() < 1e-12 && (o[4].1 - o[0].1).abs() < 1e-12);
 }
 
-/// Writes sample plots to `$PARADYN_PLOT_SAMPLES` for looking at by eye; a no-op otherwise.
+/// Writes sample plots to `$PARADYN_PLOT_SAMPLES` for looking at by eye (`cargo xtask samples`).
 #[test]
+#[ignore = "writes files for review by other readers: cargo xtask samples"]
 fn sample_plots_for_review() {
-    let Some(dir) = std::env::var_os("PARADYN_PLOT_SAMPLES") else {
-        return;
-    };
-    let dir = std::path::PathBuf::from(dir);
+    let dir = std::path::PathBuf::from(
+        std::env::var_os("PARADYN_PLOT_SAMPLES")
+            .expect("set PARADYN_PLOT_SAMPLES to the output folder"),
+    );
     std::fs::create_dir_all(&dir).unwrap();
     let a: Vec<(f64, f64)> = (0..400)
         .map(|i| {

@@ -318,14 +318,15 @@ fn pvd_lists_every_step_after_each_push() {
     assert_eq!(pvd.entries().len(), 2);
 }
 
-/// Writes sample VTK files to `$PARADYN_VTK_SAMPLES` for checking with VTK/ParaView; a no-op
-/// otherwise.
+/// Writes sample VTK files to `$PARADYN_VTK_SAMPLES` for checking with VTK/ParaView
+/// (`cargo xtask samples`).
 #[test]
+#[ignore = "writes files for review by other readers: cargo xtask samples"]
 fn sample_files_for_review() {
-    let Some(dir) = std::env::var_os("PARADYN_VTK_SAMPLES") else {
-        return;
-    };
-    let dir = std::path::PathBuf::from(dir);
+    let dir = std::path::PathBuf::from(
+        std::env::var_os("PARADYN_VTK_SAMPLES")
+            .expect("set PARADYN_VTK_SAMPLES to the output folder"),
+    );
     std::fs::create_dir_all(&dir).unwrap();
     let g = grid();
     let (rho, p, v) = cell_fields(g.cell_count());
