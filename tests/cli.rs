@@ -793,3 +793,73 @@ fn inspect_tells_a_corrupt_record_from_a_truncated_one() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("partial"));
     assert!(o.stdout.len() > 1000);
 }
+
+/// `dispersion` with a geodetic origin writes `landings.kml` for Google Earth: valid XML in
+/// the KML 2.2 namespace, one placemark per landing plus the mean, the target and the three
+/// sigma ellipses, each landing at the longitude and latitude of its GeoJSON point.
+#[test]
+fn dispersion_writes_kml_with_the_documented_placemarks() {
+    let d = tmp("kml").join("run");
+    let o = run(&[
+        "dispersion",
+        "--quiet",
+        "--out",
+        d.to_str().unwrap(),
+        "--set",
+        "dispersion.runs=12",
+        "--set",
+        "dispersion.geodetic_origin={lat_deg=47.0,lon_deg=8.5}",
+        "--set",
+        "dispersion.target_m=[30.0,-20.0]",
+        "--set",
+        "dispersion.wind_east_mps={dist=\"normal\",mean=0,sigma=1}",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = summary(&d);
+    let landed = s["runs_landed"].as_u64().unwrap() as usize;
+    let text = std::fs::read_to_string(d.join("landings.kml")).unwrap();
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let ns = "http://www.opengis.net/kml/2.2";
+    assert_eq!(doc.root_element().tag_name().namespace(), Some(ns));
+    let names: Vec<String> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name((ns, "Placemark")))
+        .map(|p| {
+            p.children()
+                .find(|c| c.has_tag_name((ns, "name")))
+                .and_then(|c| c.text())
+                .unwrap_or("")
+                .to_string()
+        })
+        .collect();
+    assert_eq!(names.len(), landed + 5, "{names:?}");
+    assert_eq!(
+        names.iter().filter(|n| n.starts_with("landing ")).count(),
+        landed
+    );
+    for want in [
+        "mean",
+        "target",
+        "1.0 sigma ellipse",
+        "2.0 sigma ellipse",
+        "3.0 sigma ellipse",
+    ] {
+        assert!(names.iter().any(|n| n == want), "{want} in {names:?}");
+    }
+    // The first landing's coordinates are the GeoJSON's, in KML's lon,lat order.
+    let g: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("landings.geojson")).unwrap())
+            .unwrap();
+    let c = &g["features"][0]["geometry"]["coordinates"];
+    let first = doc
+        .descendants()
+        .find(|n| n.has_tag_name((ns, "coordinates")))
+        .and_then(|n| n.text())
+        .unwrap();
+    let v: Vec<f64> = first.split(',').map(|x| x.parse().unwrap()).collect();
+    assert_eq!(v, [c[0].as_f64().unwrap(), c[1].as_f64().unwrap()]);
+    assert!(
+        (v[0] - 8.5).abs() < 0.01 && (v[1] - 47.0).abs() < 0.01,
+        "{v:?}"
+    );
+}

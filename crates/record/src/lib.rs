@@ -10,11 +10,13 @@
 //! - [`plot`]: PNG line and scatter plots with an embedded font (no system fonts needed);
 //! - [`vtk`]: VTK XML ImageData / UnstructuredGrid files and `.pvd` time series;
 //! - [`checkpoint`]: bincode checkpoints with a magic header and a format version;
+//! - [`kml`]: KML for Google Earth from a GeoJSON FeatureCollection;
 //! - [`rundir`]: the run output directory, atomic JSON/text writes, UTC timestamps.
 
 pub mod checkpoint;
 pub mod csv;
 mod error;
+pub mod kml;
 pub mod mcap;
 pub mod plot;
 pub mod rundir;

@@ -321,6 +321,12 @@ impl Scenario for DispersionScenario {
         rec.finish().map_err(out)?;
         if let Some(g) = &report.geojson {
             ctx.write_json("landings.geojson", g)?;
+            paradyn_record::kml::write_geojson_as_kml(
+                ctx.path("landings.kml"),
+                "paradyn dispersion: landings, mean, target, 1-2-3 sigma ellipses",
+                g,
+            )
+            .map_err(out)?;
         }
         if loaded.config.output.plots && !pts.is_empty() {
             let labels: Vec<String> = report
