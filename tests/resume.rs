@@ -369,3 +369,81 @@ fn a_coupled_drop_resumes_bit_identically_in_each_phase() {
     common::ok(&run(&["resume", k.to_str().unwrap(), "--quiet"]));
     same_coupled_outputs(&a, &k);
 }
+
+/// A drop that diverges keeps its last good state (issue 12): the table model's last finite
+/// sample, or the coupled phase's state at most 100 coupled steps before the fault, is
+/// written as `checkpoint.bin` and the message says so; resuming from it reaches the same
+/// fault (exit 3) and rewrites the same trajectory, coupled-phase table, summary and MCAP
+/// topics as the run that diverged. The table case is a 0.5 s RK4 step beyond the swing
+/// mode's stability limit; the coupled case an ambient pressure of 1 Pa at the same density
+/// (sound speed 1 m/s, so the inflating canopy drives the air to negative pressure at step
+/// 1,869, coarse grid).
+#[test]
+fn a_diverged_drop_checkpoints_its_last_good_state_and_resumes_into_the_same_fault() {
+    let table = [
+        "--set",
+        "flight.integrator.method=\"rk4\"",
+        "--set",
+        "flight.integrator.dt_s=0.5",
+        "--set",
+        "flight.sample_dt_s=0.5",
+        "--set",
+        "flight.initial.payload_rate_rad_s=[0,30,0]",
+    ];
+    let coupled = [
+        "--config",
+        "solver-configs/fsi-coarse.toml",
+        "--set",
+        "flight.fidelity=\"hybrid\"",
+        "--set",
+        "flight.initial.altitude_m=100",
+        "--set",
+        "fsi.ambient_pressure_pa=1",
+    ];
+    for (name, extra) in [("table", &table[..]), ("coupled", &coupled[..])] {
+        let a = tmp(&format!("diverged-{name}")).join("run");
+        let mut args = vec!["drop", "--quiet", "--out", a.to_str().unwrap()];
+        args.extend(extra);
+        let o = run(&args);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(code(&o), Some(3), "{name}: {err}");
+        assert!(
+            err.contains("before the fault, is in checkpoint.bin"),
+            "{name}: {err}"
+        );
+        assert!(a.join("checkpoint.bin").exists(), "{name}");
+        let files = ["trajectory.csv", "inflation.csv"];
+        let before: Vec<Option<Vec<u8>>> = files
+            .iter()
+            .map(|f| std::fs::read(a.join(f)).ok())
+            .collect();
+        let topics = if name == "coupled" {
+            &["/flight/state", "/flight/aero", "/tf", "/fsi/state"][..]
+        } else {
+            &["/flight/state", "/flight/aero", "/tf"][..]
+        };
+        let topics_before: Vec<String> = topics
+            .iter()
+            .map(|t| topic_csv(&a.join("run.mcap"), t))
+            .collect();
+        let s_before = coupled_summary(&a);
+        // The table model stops as non-finite; the coupled phase reports its fault.
+        assert!(
+            s_before["stop_reason"]["reason"] == "non_finite" || s_before["diverged"] == true,
+            "{name}: {s_before}"
+        );
+
+        let o = run(&["resume", a.to_str().unwrap(), "--quiet"]);
+        let err2 = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(code(&o), Some(3), "{name}: {err2}");
+        let fault = |e: &str| e.split("; the state at").next().unwrap_or("").to_string();
+        assert_eq!(fault(&err2), fault(&err), "{name}: the same fault");
+        for (f, b) in files.iter().zip(&before) {
+            assert!(std::fs::read(a.join(f)).ok() == *b, "{name}: {f} differs");
+        }
+        assert_eq!(coupled_summary(&a), s_before, "{name}");
+        for (t, b) in topics.iter().zip(&topics_before) {
+            assert_eq!(&topic_csv(&a.join("run.mcap"), t), b, "{name}: {t}");
+        }
+    }
+}

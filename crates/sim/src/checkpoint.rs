@@ -52,13 +52,28 @@ pub fn write(
     t_s: f64,
     state: &impl Serialize,
 ) -> Result<(), SimError> {
-    let env = Envelope {
+    write_envelope(ctx, &envelope(command, config_toml, t_s, state)?)
+}
+
+/// The checkpoint of `state` at `t_s`, in memory (kept, for example, as the last state
+/// before a fault, and written with [`write_envelope`] if one comes).
+pub fn envelope(
+    command: &str,
+    config_toml: &str,
+    t_s: f64,
+    state: &impl Serialize,
+) -> Result<Envelope, SimError> {
+    Ok(Envelope {
         command: command.to_string(),
         config_crc: crc32(config_toml.as_bytes()),
         t_s,
         payload: encode_checkpoint(state).map_err(out)?,
-    };
-    paradyn_record::checkpoint::write_checkpoint(ctx.path(FILE), &env).map_err(out)
+    })
+}
+
+/// Write a checkpoint made by [`envelope`] as the run's checkpoint (atomically).
+pub fn write_envelope(ctx: &RunContext, env: &Envelope) -> Result<(), SimError> {
+    paradyn_record::checkpoint::write_checkpoint(ctx.path(FILE), env).map_err(out)
 }
 
 /// Remove the checkpoint of a finished run (none is fine).

@@ -484,6 +484,18 @@ struct FlightObserver<'a> {
     checkpoints: Option<Checkpoints<'a>>,
     /// After a hybrid drop's hand-off: the coupled phase's results, for the checkpoints.
     handed_off: Option<coupled::HandedOff>,
+    /// The latest resumable sample, for the checkpoint written if the state turns
+    /// non-finite.
+    last_good: Option<LastGood>,
+}
+
+/// A sample's integration and the observer's counts there: the divergence checkpoint.
+struct LastGood {
+    integration: Integration,
+    rows: usize,
+    observed: u64,
+    mcap_messages: u64,
+    t_s: f64,
 }
 
 /// When and where a drop writes its checkpoints.
@@ -604,7 +616,38 @@ impl<'a> FlightObserver<'a> {
             at_line_stretch: false,
             checkpoints: None,
             handed_off: None,
+            last_good: None,
         }
+    }
+
+    /// A run resumed from the checkpoint of `integration` (holding `mcap_messages`): until
+    /// the next sample that checkpoint is the last good state.
+    fn resumed_from(&mut self, integration: &Integration, mcap_messages: u64) {
+        self.last_good = Some(LastGood {
+            integration: integration.clone(),
+            rows: self.rows.len(),
+            observed: self.n,
+            mcap_messages,
+            t_s: integration.state.t,
+        });
+    }
+
+    /// After a non-finite stop: write the latest resumable sample (the last finite state the
+    /// observer saw) as the checkpoint; its time, if there was one.
+    fn write_last_good(&self) -> Result<Option<f64>, SimError> {
+        let (Some(ck), Some(g)) = (&self.checkpoints, &self.last_good) else {
+            return Ok(None);
+        };
+        let state = DropCheckpointRef {
+            integration: Some(&g.integration),
+            rows: &self.rows[..g.rows],
+            observed: g.observed,
+            mcap_messages: g.mcap_messages,
+            coupled: None,
+            handed_off: self.handed_off.as_ref(),
+        };
+        crate::checkpoint::write(self.ctx, "drop", ck.config_toml, g.t_s, &state)?;
+        Ok(Some(g.t_s))
     }
 
     /// Write a checkpoint at sample `s` (flushing the record first, so the messages it counts
@@ -631,6 +674,15 @@ impl<'a> FlightObserver<'a> {
         let Some(ck) = &mut self.checkpoints else {
             return Control::Continue;
         };
+        if let Some(integration) = s.resume.filter(|_| !ck.release_only) {
+            self.last_good = Some(LastGood {
+                integration: integration.clone(),
+                rows: self.rows.len(),
+                observed: self.n,
+                mcap_messages: rec.messages_written(),
+                t_s: s.t,
+            });
+        }
         // In the deployment phase (no resumable integration) the checkpoint says so and a
         // resumed run flies again from release.
         let pause = ck.stop_after_s.is_some_and(|t| s.t >= t - 1e-9);
@@ -691,6 +743,13 @@ impl<'a> FlightObserver<'a> {
             Control::Continue
         }
     }
+}
+
+/// What the message of a diverged run says of its divergence checkpoint at `t`.
+fn fault_checkpoint_note(t: f64) -> String {
+    format!(
+        "; the state at t = {t:.4} s, before the fault, is in checkpoint.bin (`paradyn resume` continues from it)"
+    )
 }
 
 /// The closing `/log` message of a flight outcome and whether the drop failed: it did not
@@ -839,14 +898,19 @@ impl Scenario for DropScenario {
                 if let Some(c) = &mut obs.checkpoints {
                     c.schedule_after(integ.state.t);
                 }
+                obs.resumed_from(&integ, ck.mcap_messages);
                 let settings = RunSettings::from_params(&inputs.flight);
                 simulate_resumed(&model, &settings, integ, |s| obs.observe(&mut rec, s))
             }
             None => simulate(&model, &inputs.flight, |s| obs.observe(&mut rec, s)),
         };
-        if let Some(e) = obs.write_error {
+        if let Some(e) = obs.write_error.take() {
             return Err(out(e));
         }
+        let fault_checkpoint_t = match outcome.reason {
+            StopReason::NonFinite { .. } => obs.write_last_good()?,
+            _ => None,
+        };
         let (paused, ck_error) = match obs.checkpoints.take() {
             Some(c) => (c.paused, c.error),
             None => (false, None),
@@ -860,6 +924,9 @@ impl Scenario for DropScenario {
         let check = classify(&outcome, &model, &LandingBounds::default());
         add_landing_check(&mut summary, &check);
         let (level, mut msg, failed) = stop_message(&outcome, &check, inputs.flight.max_time_s);
+        if let Some(t) = fault_checkpoint_t {
+            msg.push_str(&fault_checkpoint_note(t));
+        }
         if paused {
             msg = format!(
                 "paused at t = {:.3} s (--stop-after): continue with `paradyn resume {}`",

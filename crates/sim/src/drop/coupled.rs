@@ -192,7 +192,15 @@ struct CoupledHook<'a> {
     /// The release phase's trajectory rows and sample count.
     flight_rows: Vec<Row>,
     observed: u64,
+    /// The checkpoint of a recent state (at most [`LAST_GOOD_EVERY_STEPS`] coupled steps
+    /// old), written if the coupled phase diverges.
+    last_good: Option<crate::checkpoint::Envelope>,
 }
+
+/// How often (coupled steps) the coupled phase keeps its state in memory for a divergence
+/// checkpoint: about 0.02 s of simulated time on the default case, and a few per cent of the
+/// phase's wall time on the coarse case (the default case's state is 25 MB).
+const LAST_GOOD_EVERY_STEPS: usize = 100;
 
 impl StepHook for CoupledHook<'_> {
     fn step(&mut self, sys: &FsiSystem, r: &FsiStep, row: Option<&FsiRow>) -> bool {
@@ -244,12 +252,18 @@ impl StepHook for CoupledHook<'_> {
             ck.schedule_after(t);
         }
         let periodic = periodic || wall_due;
-        if !(pause || periodic || stopping) {
+        let write = pause || periodic || stopping;
+        if !(write || lp.steps % LAST_GOOD_EVERY_STEPS == 0) {
             return Ok(false);
         }
-        rec.rec
-            .flush()
-            .map_err(|e| SimError::Output(e.to_string()))?;
+        if write {
+            // The messages the checkpoint counts are on disk even if the process is killed.
+            // (A state kept in memory is written only after a fault, when the record is
+            // finished anyway.)
+            rec.rec
+                .flush()
+                .map_err(|e| SimError::Output(e.to_string()))?;
+        }
         let coupled = CoupledCheckpoint {
             system: sys.snapshot(),
             lp: lp.clone(),
@@ -267,8 +281,12 @@ impl StepHook for CoupledHook<'_> {
             coupled: Some(&coupled),
             handed_off: None,
         };
-        crate::checkpoint::write(self.ctx, "drop", ck.config_toml, t, &state)?;
-        self.last_wall = Instant::now();
+        let env = crate::checkpoint::envelope("drop", ck.config_toml, t, &state)?;
+        if write {
+            crate::checkpoint::write_envelope(self.ctx, &env)?;
+            self.last_wall = Instant::now();
+        }
+        self.last_good = Some(env);
         ck.paused |= pause;
         Ok(pause)
     }
@@ -394,8 +412,10 @@ pub(super) fn run_fsi_drop(
     let at_line_stretch = obs.at_line_stretch || resumed.is_some();
     let mut fsi_summary = serde_json::Map::new();
     let mut failure: Option<String> = None;
+    let mut fault_checkpoint_t: Option<f64> = None;
     let mut outcome = o1.clone();
     let mut after: Option<(HandedOff, AfterHandoff)> = None;
+    let mut resumed_mcap_messages = 0;
     let (resume_coupled, resume_table) = match resumed {
         Some(c) if c.coupled.is_none() => (None, Some(c)),
         c => (c, None),
@@ -405,6 +425,7 @@ pub(super) fn run_fsi_drop(
         let moved = moved.take().expect("the record moved aside");
         crate::fsi_out::state_channel(&mut rec)?;
         rec = moved.copy(rec, c.mcap_messages)?;
+        resumed_mcap_messages = c.mcap_messages;
         obs.rows = c.rows;
         obs.n = c.observed;
         let (h, integ) = (
@@ -441,6 +462,7 @@ pub(super) fn run_fsi_drop(
             ck,
             flight_rows: Vec::new(),
             observed: 0,
+            last_good: None,
         };
         let lp = match (resume_coupled, moved.take()) {
             (Some(c), Some(moved)) => {
@@ -453,6 +475,8 @@ pub(super) fn run_fsi_drop(
                     ))
                 })?;
                 frec.resume(ctx, c0.recorder, &c0.lp.rows)?;
+                // A fault before the next kept state leaves this checkpoint as the last good.
+                hook.last_good = ctx.resume.as_deref().cloned();
                 obs.rows = c.rows;
                 obs.n = c.observed;
                 hook.handoff = c0.handoff;
@@ -498,8 +522,16 @@ pub(super) fn run_fsi_drop(
             rows: coupled_rows,
             ck: ck_back,
             flight_rows,
+            last_good,
             ..
         } = hook;
+        if run.failure.is_some() {
+            // The divergence checkpoint: the last state kept before the fault.
+            if let Some(env) = last_good {
+                crate::checkpoint::write_envelope(ctx, &env)?;
+                fault_checkpoint_t = Some(env.t_s);
+            }
+        }
         ck = ck_back;
         obs.rows = flight_rows;
         obs.rows.extend(coupled_rows);
@@ -592,11 +624,15 @@ pub(super) fn run_fsi_drop(
                 if let Some(c) = &mut obs.checkpoints {
                     c.schedule_after(integ.state.t);
                 }
+                obs.resumed_from(&integ, resumed_mcap_messages);
                 simulate_resumed(&model, &settings, *integ, |s| obs.observe(&mut rec, s))
             }
         };
         if let Some(e) = obs.write_error.take() {
             return Err(out(e));
+        }
+        if matches!(o3.reason, StopReason::NonFinite { .. }) {
+            fault_checkpoint_t = obs.write_last_good()?;
         }
         ck = obs.checkpoints.take().expect("checkpoints set");
         if let Some(e) = ck.error.take() {
@@ -628,10 +664,22 @@ pub(super) fn run_fsi_drop(
     let (level, mut msg, failed) = match &failure {
         Some(f) => (
             LogLevel::Error,
-            format!("coupled phase diverged: {f}"),
+            match fault_checkpoint_t {
+                Some(t) => format!(
+                    "coupled phase diverged: {f}{}",
+                    super::fault_checkpoint_note(t)
+                ),
+                None => format!("coupled phase diverged: {f}"),
+            },
             true,
         ),
-        None => stop_message(&outcome, &check, inputs.flight.max_time_s),
+        None => {
+            let mut m = stop_message(&outcome, &check, inputs.flight.max_time_s);
+            if let Some(t) = fault_checkpoint_t {
+                m.1.push_str(&super::fault_checkpoint_note(t));
+            }
+            m
+        }
     };
     if ck.paused {
         msg = format!(
@@ -662,7 +710,7 @@ pub(super) fn run_fsi_drop(
         crate::checkpoint::remove(ctx)?;
     }
     match (failure, outcome.reason) {
-        (Some(f), _) => Err(SimError::Diverged(f)),
+        (Some(_), _) => Err(SimError::Diverged(msg)),
         (None, StopReason::Stopped) => Err(SimError::Interrupted),
         (None, StopReason::NonFinite { .. }) => Err(SimError::Diverged(msg)),
         _ if failed => Err(SimError::Failed(msg)),
