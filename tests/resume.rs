@@ -228,6 +228,16 @@ fn a_killed_run_resumes_from_its_periodic_checkpoint() {
     assert!(!b.join("run.mcap.partial").exists() && !b.join(".paradyn-run.lock").exists());
 }
 
+/// The coarse coupled case: a hybrid drop from 100 m.
+const COARSE_HYBRID_100M: [&str; 6] = [
+    "--config",
+    "solver-configs/fsi-coarse.toml",
+    "--set",
+    "flight.fidelity=\"hybrid\"",
+    "--set",
+    "flight.initial.altitude_m=100",
+];
+
 /// The coupled drop's checks: `summary.json` without the wall times.
 fn coupled_summary(dir: &Path) -> serde_json::Value {
     let mut v = summary(dir);
@@ -263,18 +273,13 @@ fn same_coupled_outputs(a: &Path, b: &Path) {
 fn a_coupled_drop_resumes_bit_identically_in_each_phase() {
     let d = tmp("coupled");
     let (a, b, c) = (d.join("a"), d.join("b"), d.join("c"));
-    let extra = [
-        "--config",
-        "solver-configs/fsi-coarse.toml",
-        "--set",
-        "flight.fidelity=\"hybrid\"",
-        "--set",
-        "flight.initial.altitude_m=100",
+    let mut extra = COARSE_HYBRID_100M.to_vec();
+    extra.extend([
         "--set",
         "drop.max_coupled_s=0.6",
         "--set",
         "flight.canopy_table=\"canopy-dgb-fsi-coarse.csv\"",
-    ];
+    ]);
     let drop = |out: &Path, more: &[&str]| {
         let mut args = vec!["drop", "--quiet", "--out", out.to_str().unwrap()];
         args.extend_from_slice(&extra);
@@ -319,7 +324,7 @@ fn a_coupled_drop_resumes_bit_identically_in_each_phase() {
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_paradyn"))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .args(["drop", "--quiet", "--out", c.to_str().unwrap()])
-        .args(extra)
+        .args(&extra)
         .spawn()
         .unwrap();
     let t0 = std::time::Instant::now();
@@ -350,7 +355,7 @@ fn a_coupled_drop_resumes_bit_identically_in_each_phase() {
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_paradyn"))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .args(["drop", "--quiet", "--out", k.to_str().unwrap()])
-        .args(extra)
+        .args(&extra)
         .args(["--set", "output.checkpoint_wall_interval_s=1"])
         .spawn()
         .unwrap();
@@ -390,16 +395,8 @@ fn a_diverged_drop_checkpoints_its_last_good_state_and_resumes_into_the_same_fau
         "--set",
         "flight.initial.payload_rate_rad_s=[0,30,0]",
     ];
-    let coupled = [
-        "--config",
-        "solver-configs/fsi-coarse.toml",
-        "--set",
-        "flight.fidelity=\"hybrid\"",
-        "--set",
-        "flight.initial.altitude_m=100",
-        "--set",
-        "fsi.ambient_pressure_pa=1",
-    ];
+    let mut coupled = COARSE_HYBRID_100M.to_vec();
+    coupled.extend(["--set", "fsi.ambient_pressure_pa=1"]);
     for (name, extra) in [("table", &table[..]), ("coupled", &coupled[..])] {
         let a = tmp(&format!("diverged-{name}")).join("run");
         let mut args = vec!["drop", "--quiet", "--out", a.to_str().unwrap()];

@@ -19,21 +19,7 @@ use std::path::Path;
 
 use crate::{Error, Result};
 
-/// XML text with `& < > " '` escaped.
-fn escape(s: &str) -> String {
-    let mut o = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => o.push_str("&amp;"),
-            '<' => o.push_str("&lt;"),
-            '>' => o.push_str("&gt;"),
-            '"' => o.push_str("&quot;"),
-            '\'' => o.push_str("&apos;"),
-            c => o.push(c),
-        }
-    }
-    o
-}
+use crate::vtk::xml_escape as escape;
 
 /// A JSON value as plain text (strings without their quotes).
 fn text(v: &Value) -> String {

@@ -127,7 +127,8 @@ impl UnstructuredMesh<'_> {
 const VTK_LINE: u8 = 3;
 const VTK_TRIANGLE: u8 = 5;
 
-fn xml_escape(s: &str) -> String {
+/// XML text with `& < > " '` escaped (also used by [`crate::kml`]).
+pub(crate) fn xml_escape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for c in s.chars() {
         match c {
