@@ -335,7 +335,7 @@ impl Scenario for DispersionScenario {
                 .flat_map(|s| s.ellipses.iter())
                 .map(|e| format!("{} sigma", e.sigma))
                 .collect();
-            let ellipses: Vec<Ellipse> = report
+            let mut ellipses: Vec<Ellipse> = report
                 .stats
                 .iter()
                 .flat_map(|s| s.ellipses.iter())
@@ -347,10 +347,35 @@ impl Scenario for DispersionScenario {
                     angle_rad: e.angle_from_east_deg.to_radians(),
                 })
                 .collect();
-            let series = [Series {
-                name: "landing points",
-                points: &pts,
-            }];
+            // The circular error probables about the mean landing point.
+            let cep_labels: Vec<String> = report
+                .stats
+                .iter()
+                .flat_map(|s| [("CEP50", s.cep50_m), ("CEP90", s.cep90_m)])
+                .map(|(n, r)| format!("{n} {r:.0} m"))
+                .collect();
+            if let Some(s) = &report.stats {
+                for (l, r) in cep_labels.iter().zip([s.cep50_m, s.cep90_m]) {
+                    ellipses.push(Ellipse {
+                        label: l,
+                        center: (s.mean_m[0], s.mean_m[1]),
+                        semi_axes: (r, r),
+                        angle_rad: 0.0,
+                    });
+                }
+            }
+            let release = report.carp_release_m.unwrap_or(report.nominal_release_m);
+            let release_pt = [(release[0], release[1])];
+            let series = [
+                Series {
+                    name: "landing points",
+                    points: &pts,
+                },
+                Series {
+                    name: "release point",
+                    points: &release_pt,
+                },
+            ];
             scatter_plot(
                 ctx.path("landings.png"),
                 &ScatterPlot {
