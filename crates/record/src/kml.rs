@@ -102,7 +102,6 @@ fn geometry(g: &Value) -> Result<String> {
                 .as_array()
                 .filter(|r| !r.is_empty())
                 .ok_or_else(|| Error::InvalidInput("KML: a polygon needs a ring".into()))?;
-            let mut s = String::from("<Polygon>");
             let mut any_h = false;
             let mut body = String::new();
             for (i, r) in rings.iter().enumerate() {
@@ -118,10 +117,7 @@ fn geometry(g: &Value) -> Result<String> {
                     "<{tag}><LinearRing><coordinates>{t}</coordinates></LinearRing></{tag}>"
                 );
             }
-            s.push_str(altitude_mode(any_h));
-            s.push_str(&body);
-            s.push_str("</Polygon>");
-            s
+            format!("<Polygon>{}{body}</Polygon>", altitude_mode(any_h))
         }
         other => {
             return Err(Error::InvalidInput(format!(
@@ -188,8 +184,10 @@ pub fn from_geojson(name: &str, fc: &Value) -> Result<String> {
 /// Write [`from_geojson`] to `path` atomically (a partial file, then a rename).
 pub fn write_geojson_as_kml(path: impl AsRef<Path>, name: &str, fc: &Value) -> Result<()> {
     let path = path.as_ref();
-    let text = from_geojson(name, fc)
-        .map_err(|e| Error::InvalidInput(format!("{}: {e}", path.display())))?;
+    let text = from_geojson(name, fc).map_err(|e| match e {
+        Error::InvalidInput(m) => Error::InvalidInput(format!("{}: {m}", path.display())),
+        e => e,
+    })?;
     crate::rundir::write_atomic(path, text.as_bytes())
 }
 

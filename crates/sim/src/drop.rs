@@ -620,16 +620,22 @@ impl<'a> FlightObserver<'a> {
         }
     }
 
-    /// A run resumed from the checkpoint of `integration` (holding `mcap_messages`): until
-    /// the next sample that checkpoint is the last good state.
-    fn resumed_from(&mut self, integration: &Integration, mcap_messages: u64) {
+    /// Keep `integration` at `t_s` (the record holding `mcap_messages`) with the observer's
+    /// counts as the last good state.
+    fn keep_last_good(&mut self, integration: &Integration, mcap_messages: u64, t_s: f64) {
         self.last_good = Some(LastGood {
             integration: integration.clone(),
             rows: self.rows.len(),
             observed: self.n,
             mcap_messages,
-            t_s: integration.state.t,
+            t_s,
         });
+    }
+
+    /// A run resumed from the checkpoint of `integration` (holding `mcap_messages`): until
+    /// the next sample that checkpoint is the last good state.
+    fn resumed_from(&mut self, integration: &Integration, mcap_messages: u64) {
+        self.keep_last_good(integration, mcap_messages, integration.state.t);
     }
 
     /// After a non-finite stop: write the latest resumable sample (the last finite state the
@@ -671,18 +677,13 @@ impl<'a> FlightObserver<'a> {
 
     /// Checkpoints due at sample `s`; `Stop` at `--stop-after` or on a failed write.
     fn checkpoints_due(&mut self, rec: &mut McapRecorder, s: &Sample) -> Control {
+        let resumable = self.checkpoints.as_ref().is_some_and(|c| !c.release_only);
+        if let Some(integration) = s.resume.filter(|_| resumable) {
+            self.keep_last_good(integration, rec.messages_written(), s.t);
+        }
         let Some(ck) = &mut self.checkpoints else {
             return Control::Continue;
         };
-        if let Some(integration) = s.resume.filter(|_| !ck.release_only) {
-            self.last_good = Some(LastGood {
-                integration: integration.clone(),
-                rows: self.rows.len(),
-                observed: self.n,
-                mcap_messages: rec.messages_written(),
-                t_s: s.t,
-            });
-        }
         // In the deployment phase (no resumable integration) the checkpoint says so and a
         // resumed run flies again from release.
         let pause = ck.stop_after_s.is_some_and(|t| s.t >= t - 1e-9);

@@ -348,22 +348,18 @@ impl Scenario for DispersionScenario {
                 })
                 .collect();
             // The circular error probables about the mean landing point.
-            let cep_labels: Vec<String> = report
+            let ceps: Vec<(String, f64, [f64; 2])> = report
                 .stats
                 .iter()
-                .flat_map(|s| [("CEP50", s.cep50_m), ("CEP90", s.cep90_m)])
-                .map(|(n, r)| format!("{n} {r:.0} m"))
+                .flat_map(|s| [("CEP50", s.cep50_m), ("CEP90", s.cep90_m)].map(|c| (c, s.mean_m)))
+                .map(|((n, r), m)| (format!("{n} {r:.0} m"), r, m))
                 .collect();
-            if let Some(s) = &report.stats {
-                for (l, r) in cep_labels.iter().zip([s.cep50_m, s.cep90_m]) {
-                    ellipses.push(Ellipse {
-                        label: l,
-                        center: (s.mean_m[0], s.mean_m[1]),
-                        semi_axes: (r, r),
-                        angle_rad: 0.0,
-                    });
-                }
-            }
+            ellipses.extend(ceps.iter().map(|(l, r, m)| Ellipse {
+                label: l,
+                center: (m[0], m[1]),
+                semi_axes: (*r, *r),
+                angle_rad: 0.0,
+            }));
             let release = report.carp_release_m.unwrap_or(report.nominal_release_m);
             let release_pt = [(release[0], release[1])];
             let series = [

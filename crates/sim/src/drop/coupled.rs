@@ -198,8 +198,9 @@ struct CoupledHook<'a> {
 }
 
 /// How often (coupled steps) the coupled phase keeps its state in memory for a divergence
-/// checkpoint: about 0.02 s of simulated time on the default case, and a few per cent of the
-/// phase's wall time on the coarse case (the default case's state is 25 MB).
+/// checkpoint: about 0.02 s of simulated time on the default case, whose kept state adds
+/// 54 MB of memory and no time measurable against the machine's run-to-run variation
+/// (docs/performance.md).
 const LAST_GOOD_EVERY_STEPS: usize = 100;
 
 impl StepHook for CoupledHook<'_> {
@@ -664,23 +665,14 @@ pub(super) fn run_fsi_drop(
     let (level, mut msg, failed) = match &failure {
         Some(f) => (
             LogLevel::Error,
-            match fault_checkpoint_t {
-                Some(t) => format!(
-                    "coupled phase diverged: {f}{}",
-                    super::fault_checkpoint_note(t)
-                ),
-                None => format!("coupled phase diverged: {f}"),
-            },
+            format!("coupled phase diverged: {f}"),
             true,
         ),
-        None => {
-            let mut m = stop_message(&outcome, &check, inputs.flight.max_time_s);
-            if let Some(t) = fault_checkpoint_t {
-                m.1.push_str(&super::fault_checkpoint_note(t));
-            }
-            m
-        }
+        None => stop_message(&outcome, &check, inputs.flight.max_time_s),
     };
+    if let Some(t) = fault_checkpoint_t {
+        msg.push_str(&super::fault_checkpoint_note(t));
+    }
     if ck.paused {
         msg = format!(
             "paused at t = {:.3} s (--stop-after): continue with `paradyn resume {}`",
