@@ -863,3 +863,175 @@ fn dispersion_writes_kml_with_the_documented_placemarks() {
         "{v:?}"
     );
 }
+
+/// The levels of `tests/data/sounding-wyoming.txt` as read off the file by hand: height above
+/// mean sea level (m), wind from (deg), speed (kt).
+const SOUNDING_WIND: [(f64, f64, f64); 8] = [
+    (402.0, 180.0, 5.0),
+    (557.0, 195.0, 9.0),
+    (778.0, 215.0, 15.0),
+    (1004.0, 232.0, 21.0),
+    (1472.0, 248.0, 27.0),
+    (1961.0, 258.0, 31.0),
+    (2475.0, 264.0, 34.0),
+    (3016.0, 270.0, 37.0),
+];
+
+/// `[east, north]` wind of [`SOUNDING_WIND`] at `h` m above mean sea level, linear between
+/// the levels and held beyond them.
+fn sounding_wind_at(h: f64) -> [f64; 2] {
+    let vec = |(_, d, s): (f64, f64, f64)| {
+        let (d, s) = ((d as f64).to_radians(), s * 1852.0 / 3600.0);
+        [-s * d.sin(), -s * d.cos()]
+    };
+    let l = &SOUNDING_WIND;
+    if h <= l[0].0 {
+        return vec(l[0]);
+    }
+    for w in l.windows(2) {
+        if h <= w[1].0 {
+            let (a, b) = (vec(w[0]), vec(w[1]));
+            let f = (h - w[0].0) / (w[1].0 - w[0].0);
+            return [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])];
+        }
+    }
+    vec(l[l.len() - 1])
+}
+
+/// `(t, z)` of a run's trajectory.csv.
+fn time_and_height(dir: &Path) -> Vec<(f64, f64)> {
+    let text = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (it, iz) = (
+        head.iter().position(|c| *c == "t_s").unwrap(),
+        head.iter().position(|c| *c == "z_m").unwrap(),
+    );
+    lines
+        .map(|l| {
+            let f: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
+            (f[it], f[iz])
+        })
+        .collect()
+}
+
+/// A sounding drives the drop: the drift matches the integral of the sounding's wind over the
+/// still-air descent, `int w(z(t)) dt`, computed here from the file's levels read by hand
+/// (from-direction, knots, heights above mean sea level over a drop zone at 402 m). The
+/// Wyoming file and its CSV twin land at the same point.
+#[test]
+fn a_sounding_drives_a_drift_that_matches_the_integral_of_its_wind() {
+    let base = tmp("sounding");
+    let ground = "flight.ground_elevation_m=402";
+    // Still air in the sounding's atmosphere: its thermodynamic columns only.
+    let csv = std::fs::read_to_string("tests/data/sounding.csv").unwrap();
+    let thermo: String = csv
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split(',').take(4).collect::<Vec<_>>().join(",") + "\n")
+        .collect();
+    let thermo = write(&base, "thermo.csv", &thermo);
+    let still = base.join("still");
+    let o = drop_with(&still, &[&format!("wind.sounding=\"{thermo}\""), ground]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let tz = time_and_height(&still);
+    let mut hand = [0.0; 2];
+    for w in tz.windows(2) {
+        let (a, b) = (
+            sounding_wind_at(w[0].1.max(0.0) + 402.0),
+            sounding_wind_at(w[1].1.max(0.0) + 402.0),
+        );
+        let dt = w[1].0 - w[0].0;
+        hand[0] += 0.5 * (a[0] + b[0]) * dt;
+        hand[1] += 0.5 * (a[1] + b[1]) * dt;
+    }
+    let norm = (hand[0] * hand[0] + hand[1] * hand[1]).sqrt();
+    assert!(norm > 500.0, "a real drift to test against: {hand:?}");
+    let mut landed = Vec::new();
+    for (name, file) in [
+        ("wyoming", "tests/data/sounding-wyoming.txt"),
+        ("csv", "tests/data/sounding.csv"),
+    ] {
+        let d = base.join(name);
+        let o = drop_with(&d, &[&format!("wind.sounding=\"{file}\""), ground]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let p = summary(&d)["landing_position_m"].clone();
+        let p = [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()];
+        let miss = ((p[0] - hand[0]).powi(2) + (p[1] - hand[1]).powi(2)).sqrt();
+        assert!(
+            miss < 0.05 * norm,
+            "{name}: landed at {p:?}, the integral gives {hand:?} ({:.1} %)",
+            100.0 * miss / norm
+        );
+        landed.push(p);
+    }
+    let gap =
+        ((landed[0][0] - landed[1][0]).powi(2) + (landed[0][1] - landed[1][1]).powi(2)).sqrt();
+    assert!(gap < 1e-3 * norm, "the two formats land {gap} m apart");
+}
+
+/// The atmosphere comes from the sounding: in two isothermal soundings of the same surface
+/// pressure at 280 K and 350 K the steady descent rate (v ~ rho^-1/2 ~ T^1/2) differs by
+/// sqrt(350 / 280) = 1.1180; without `wind.sounding_atmosphere` both fly US76.
+#[test]
+fn a_sounding_atmosphere_sets_the_descent_rate() {
+    let base = tmp("sounding-atmosphere");
+    let rate = |t_k: u32, atmosphere: bool| {
+        let f = write(
+            &base,
+            &format!("iso{t_k}.csv"),
+            &format!(
+                "height_m,pressure_pa,temperature_k,wind_from_deg,wind_speed_mps\n\
+                 0,101325,{t_k},0,0\n"
+            ),
+        );
+        let d = base.join(format!("run{t_k}-{atmosphere}"));
+        let o = drop_with(
+            &d,
+            &[
+                &format!("wind.sounding=\"{f}\""),
+                &format!("wind.sounding_atmosphere={atmosphere}"),
+            ],
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        summary(&d)["steady_descent_velocity_mps"].as_f64().unwrap()
+    };
+    let ratio = rate(350, true) / rate(280, true);
+    assert!((ratio - 1.25f64.sqrt()).abs() < 2e-3, "{ratio}");
+    assert_eq!(rate(350, false), rate(280, false));
+    // A sounding without thermodynamic levels cannot give the atmosphere; one without wind
+    // levels and without its atmosphere would be unused.
+    let t = write(
+        &base,
+        "thermo.csv",
+        "height_m,pressure_pa,temperature_k\n0,101325,300\n",
+    );
+    expect_bad_input(
+        &[
+            "--set",
+            &format!("wind.sounding=\"{t}\""),
+            "--set",
+            "wind.sounding_atmosphere=false",
+        ],
+        "has no wind levels",
+    );
+    let w = write(
+        &base,
+        "wind.csv",
+        "height_m,wind_from_deg,wind_speed_mps\n0,270,5\n",
+    );
+    expect_bad_input(
+        &["--set", &format!("wind.sounding=\"{w}\"")],
+        "wind.sounding_atmosphere",
+    );
+    let bad = write(
+        &base,
+        "bad.csv",
+        "height_m,wind_from_deg,wind_speed_mps\n0,270,fast\n",
+    );
+    expect_bad_input(&["--set", &format!("wind.sounding=\"{bad}\"")], "bad.csv:2");
+    expect_bad_input(
+        &["--set", "wind.from_deg=270", "--set", "wind.speed_mps=-1"],
+        "wind.speed_mps",
+    );
+}

@@ -14,6 +14,7 @@ pub mod linear;
 pub mod loads;
 pub mod model;
 pub mod params;
+pub mod sounding;
 pub mod tables;
 pub mod wind;
 
@@ -25,6 +26,7 @@ pub use integrate::{
 pub use loads::{AeroInput, BodyLoads, LoadModel, NoLoads, TableLoads};
 pub use model::{AirDensity, Diagnostics, Model, State};
 pub use params::{Fidelity, FlightParams, ParachuteBody, PayloadParams};
+pub use sounding::{Sounding, SoundingAtmosphere, SoundingFormat};
 pub use tables::{CanopyTable, PayloadTable};
 pub use wind::{parse_wind_profile_csv, WindField, WindParams, WindProfile};
 

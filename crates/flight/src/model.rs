@@ -169,12 +169,19 @@ pub fn renormalize(y: &mut [f64; N]) {
 }
 
 /// Where the air density comes from.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum AirDensity {
     /// US Standard Atmosphere 1976 at height above ground plus the ground elevation.
     Us76 {
         /// Ground elevation above mean sea level, m.
         ground_elevation_m: f64,
+    },
+    /// A sounding's atmosphere at height above ground plus the ground elevation.
+    Sounding {
+        /// Ground elevation above mean sea level, m.
+        ground_elevation_m: f64,
+        /// The sounding's levels.
+        atmosphere: std::sync::Arc<crate::sounding::SoundingAtmosphere>,
     },
     /// Uniform density (verification), kg/m^3.
     Uniform(f64),
@@ -387,11 +394,15 @@ impl<L: LoadModel> Model<L> {
     /// Air density at height `z` above ground.
     #[inline]
     pub fn density(&self, z: f64) -> f64 {
-        match self.air {
+        match &self.air {
             AirDensity::Us76 { ground_elevation_m } => {
                 atmosphere::density((z + ground_elevation_m).min(atmosphere::MAX_ALTITUDE_M))
             }
-            AirDensity::Uniform(rho) => rho,
+            AirDensity::Sounding {
+                ground_elevation_m,
+                atmosphere,
+            } => atmosphere.density(z + ground_elevation_m),
+            AirDensity::Uniform(rho) => *rho,
         }
     }
 

@@ -1,9 +1,11 @@
 //! Wind: velocity of the air (world components, m/s) as a function of time and position.
 //!
 //! Config section `wind`. The components add up:
-//! `w(t, r) = velocity_mps + shear(z) + profile(z) + gust(t, z) + turbulence(t, z)`,
+//! `w(t, r) = constant + shear(z) + profile(z) + gust(t, z) + turbulence(t, z)`,
 //! each one optional (all absent = still air).
 //!
+//! - constant: `velocity_mps` (`[east, north, up]`) or, as forecasts give it, `from_deg`
+//!   (where the wind blows from, clockwise from north) and `speed_mps`;
 //! - shear, power law: `V(z) = V_ref (z / z_ref)^p`; log law:
 //!   `V(z) = V_ref ln(z / z0) / ln(z_ref / z0)` (zero below `z0`), horizontal, along
 //!   `reference_velocity_mps`;
@@ -45,11 +47,25 @@ use serde::{Deserialize, Serialize};
 pub struct WindParams {
     /// Constant wind `[east, north, up]`, m/s. Default `[0, 0, 0]`.
     pub velocity_mps: [f64; 3],
+    /// Constant wind as a direction: where it blows from, deg clockwise from north (with
+    /// `speed_mps`; instead of a horizontal `velocity_mps`).
+    pub from_deg: Option<f64>,
+    /// Speed of the constant wind given by `from_deg`, m/s.
+    pub speed_mps: Option<f64>,
     /// Optional shear profile.
     pub shear: Option<ShearParams>,
     /// Optional tabulated profile: path of a CSV `altitude_m,wind_east_mps,wind_north_mps`,
     /// read by the caller and passed to [`WindField::new`] as a [`WindProfile`].
     pub profile_table: Option<String>,
+    /// Optional sounding file (University of Wyoming text or CSV, [`crate::sounding`]): its
+    /// wind levels become the tabulated profile (heights above mean sea level, made relative
+    /// to `flight.ground_elevation_m`) and, with `sounding_atmosphere`, its pressure and
+    /// temperature replace US76. Read by the caller; not together with `profile_table`.
+    pub sounding: Option<String>,
+    /// `auto` (default: `csv` for a `.csv` name, else `wyoming`), `wyoming` or `csv`.
+    pub sounding_format: crate::sounding::SoundingFormat,
+    /// Take density and temperature from the sounding instead of US76. Default true.
+    pub sounding_atmosphere: bool,
     /// Optional discrete gust.
     pub gust: Option<GustParams>,
     /// Optional Dryden turbulence.
@@ -60,8 +76,13 @@ impl Default for WindParams {
     fn default() -> Self {
         Self {
             velocity_mps: [0.0; 3],
+            from_deg: None,
+            speed_mps: None,
             shear: None,
             profile_table: None,
+            sounding: None,
+            sounding_format: crate::sounding::SoundingFormat::Auto,
+            sounding_atmosphere: true,
             gust: None,
             turbulence: None,
         }
@@ -87,8 +108,16 @@ pub struct ShearParams {
     /// Reference height above ground, m. Default 10.
     #[serde(default = "default_ref_height")]
     pub reference_height_m: f64,
-    /// Horizontal wind `[east, north]` at the reference height, m/s.
+    /// Horizontal wind `[east, north]` at the reference height, m/s (or give
+    /// `reference_from_deg` and `reference_speed_mps`).
+    #[serde(default)]
     pub reference_velocity_mps: [f64; 2],
+    /// The reference wind as a direction: where it blows from, deg clockwise from north.
+    #[serde(default)]
+    pub reference_from_deg: Option<f64>,
+    /// Speed of the reference wind given by `reference_from_deg`, m/s.
+    #[serde(default)]
+    pub reference_speed_mps: Option<f64>,
     /// Power-law exponent. Default 1/7 (neutral atmosphere over open terrain).
     #[serde(default = "default_power_exponent")]
     pub exponent: f64,
@@ -117,6 +146,10 @@ pub struct GustParams {
     /// east).
     #[serde(default = "default_gust_direction")]
     pub direction: [f64; 3],
+    /// Horizontal direction the gust blows from, deg clockwise from north; replaces
+    /// `direction` when given.
+    #[serde(default)]
+    pub from_deg: Option<f64>,
     /// Time form: gust starts at this time, s.
     pub start_time_s: Option<f64>,
     /// Time form: ramp duration d_m, s.
@@ -200,10 +233,36 @@ impl WindParams {
 
     fn validate_inner(&self) -> Result<(), InputError> {
         check::finite_all("velocity_mps", &self.velocity_mps)?;
+        let horizontal = self.velocity_mps[0] != 0.0 || self.velocity_mps[1] != 0.0;
+        polar_form(
+            ("from_deg", self.from_deg),
+            ("speed_mps", self.speed_mps),
+            ("velocity_mps", horizontal),
+        )?;
+        if self.sounding.is_some() && self.profile_table.is_some() {
+            return Err(InputError::new(
+                "sounding",
+                "give either `sounding` or `profile_table`, not both",
+            ));
+        }
+        if let Some(p) = &self.sounding {
+            if p.trim().is_empty() {
+                return Err(InputError::new("sounding", "must not be empty"));
+            }
+        }
         if let Some(s) = &self.shear {
             let w = |e: InputError| e.within("shear");
             check::positive("reference_height_m", s.reference_height_m).map_err(w)?;
             check::finite_all("reference_velocity_mps", &s.reference_velocity_mps).map_err(w)?;
+            polar_form(
+                ("reference_from_deg", s.reference_from_deg),
+                ("reference_speed_mps", s.reference_speed_mps),
+                (
+                    "reference_velocity_mps",
+                    s.reference_velocity_mps != [0.0; 2],
+                ),
+            )
+            .map_err(w)?;
             check::in_range("exponent", s.exponent, 0.0, 1.0).map_err(w)?;
             check::positive("roughness_length_m", s.roughness_length_m).map_err(w)?;
             if s.law == ShearLaw::Log && s.roughness_length_m >= s.reference_height_m {
@@ -223,6 +282,9 @@ impl WindParams {
             let w = |e: InputError| e.within("gust");
             check::finite("amplitude_mps", g.amplitude_mps).map_err(w)?;
             check::finite_all("direction", &g.direction).map_err(w)?;
+            if let Some(d) = g.from_deg {
+                check::finite("from_deg", d).map_err(w)?;
+            }
             if Vec3::from(g.direction).norm() == 0.0 {
                 return Err(InputError::new("direction", "must not be zero").within("gust"));
             }
@@ -287,6 +349,96 @@ impl WindParams {
     }
 }
 
+/// Check a wind given as direction and speed: both or neither, finite, speed >= 0, and not
+/// together with the vector form (`vector.1` true when that is non-zero).
+fn polar_form(
+    dir: (&str, Option<f64>),
+    speed: (&str, Option<f64>),
+    vector: (&str, bool),
+) -> Result<(), InputError> {
+    match (dir.1, speed.1) {
+        (None, None) => Ok(()),
+        (Some(_), None) => Err(InputError::new(
+            speed.0,
+            format!("missing: `{}` needs a speed", dir.0),
+        )),
+        (None, Some(_)) => Err(InputError::new(
+            dir.0,
+            format!("missing: `{}` needs a direction", speed.0),
+        )),
+        (Some(d), Some(v)) => {
+            check::finite(dir.0, d)?;
+            check::non_negative(speed.0, v)?;
+            if vector.1 {
+                return Err(InputError::new(
+                    dir.0,
+                    format!(
+                        "give the wind either as `{}` or as `{}` and `{}`, not both",
+                        vector.0, dir.0, speed.0
+                    ),
+                ));
+            }
+            Ok(())
+        }
+    }
+}
+
+impl WindParams {
+    /// The constant wind `[east, north, up]`, m/s: `velocity_mps` plus the one given by
+    /// `from_deg` and `speed_mps`.
+    pub fn constant_mps(&self) -> [f64; 3] {
+        let mut v = self.velocity_mps;
+        if let (Some(d), Some(s)) = (self.from_deg, self.speed_mps) {
+            let [e, n] = crate::sounding::from_direction(d, s);
+            v[0] += e;
+            v[1] += n;
+        }
+        v
+    }
+}
+
+/// `[east, north]` scaled by `k` and turned by `deg` in the sense of the wind direction
+/// (clockwise seen from above: a wind from 270 deg turned by +10 deg comes from 280 deg).
+pub fn scale_rotate(v: [f64; 2], k: f64, deg: f64) -> [f64; 2] {
+    let (s, c) = deg.to_radians().sin_cos();
+    [k * (v[0] * c + v[1] * s), k * (v[1] * c - v[0] * s)]
+}
+
+impl WindParams {
+    /// The mean wind (the constant wind's horizontal part, the shear's reference wind) scaled
+    /// by `k` and turned by `deg` ([`scale_rotate`]); gust and turbulence unchanged. The
+    /// direction forms are folded into the vectors. With a tabulated profile, apply
+    /// [`WindProfile::scaled_rotated`] to it as well.
+    pub fn mean_scaled_rotated(&self, k: f64, deg: f64) -> Self {
+        let mut w = self.clone();
+        let c = self.constant_mps();
+        let [e, n] = scale_rotate([c[0], c[1]], k, deg);
+        w.velocity_mps = [e, n, c[2]];
+        w.from_deg = None;
+        w.speed_mps = None;
+        if let Some(s) = w.shear.as_mut() {
+            s.reference_velocity_mps = scale_rotate(s.reference_mps(), k, deg);
+            s.reference_from_deg = None;
+            s.reference_speed_mps = None;
+        }
+        w
+    }
+}
+
+impl ShearParams {
+    /// The reference wind `[east, north]`, m/s: `reference_velocity_mps` plus the one given by
+    /// `reference_from_deg` and `reference_speed_mps`.
+    pub fn reference_mps(&self) -> [f64; 2] {
+        let mut v = self.reference_velocity_mps;
+        if let (Some(d), Some(s)) = (self.reference_from_deg, self.reference_speed_mps) {
+            let [e, n] = crate::sounding::from_direction(d, s);
+            v[0] += e;
+            v[1] += n;
+        }
+        v
+    }
+}
+
 /// Tabulated horizontal wind against altitude (above ground), linear interpolation, held
 /// constant beyond the ends.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -300,6 +452,17 @@ pub struct WindProfile {
 }
 
 impl WindProfile {
+    /// Every level's wind scaled by `k` and turned by `deg` ([`scale_rotate`]).
+    pub fn scaled_rotated(&self, k: f64, deg: f64) -> Self {
+        let mut p = self.clone();
+        for i in 0..p.altitude_m.len() {
+            let [e, n] = scale_rotate([p.east_mps[i], p.north_mps[i]], k, deg);
+            p.east_mps[i] = e;
+            p.north_mps[i] = n;
+        }
+        p
+    }
+
     /// Horizontal wind at altitude `z`.
     #[inline]
     pub fn at(&self, z: f64) -> (f64, f64) {
@@ -544,7 +707,13 @@ impl WindField {
     /// series is precomputed over `[0, duration_s]` and held beyond).
     pub fn new(params: &WindParams, profile: Option<WindProfile>, duration_s: f64) -> Self {
         let gust = params.gust.as_ref().map(|g| {
-            let dir = Vec3::from(g.direction).normalize();
+            let dir = match g.from_deg {
+                Some(d) => {
+                    let [e, n] = crate::sounding::from_direction(d, 1.0);
+                    Vec3::new(e, n, 0.0)
+                }
+                None => Vec3::from(g.direction).normalize(),
+            };
             let time_form = g.start_time_s.is_some();
             Gust {
                 amplitude: dir * g.amplitude_mps,
@@ -563,8 +732,13 @@ impl WindField {
             }
         });
         Self {
-            constant: Vec3::from(params.velocity_mps),
-            shear: params.shear.clone(),
+            constant: Vec3::from(params.constant_mps()),
+            shear: params.shear.as_ref().map(|s| ShearParams {
+                reference_velocity_mps: s.reference_mps(),
+                reference_from_deg: None,
+                reference_speed_mps: None,
+                ..s.clone()
+            }),
             profile,
             gust,
             turbulence: params
@@ -628,6 +802,40 @@ mod tests {
     use super::*;
 
     #[test]
+    fn scale_rotate_turns_the_from_direction() {
+        use crate::sounding::from_direction;
+        let v = from_direction(270.0, 10.0);
+        let [e, n] = scale_rotate(v, 1.5, 10.0);
+        let w = from_direction(280.0, 15.0);
+        assert!(
+            (e - w[0]).abs() < 1e-12 && (n - w[1]).abs() < 1e-12,
+            "{e} {n} {w:?}"
+        );
+        let p = WindParams {
+            from_deg: Some(90.0),
+            speed_mps: Some(4.0),
+            velocity_mps: [0.0, 0.0, 0.5],
+            ..Default::default()
+        };
+        p.validate().unwrap();
+        let q = p.mean_scaled_rotated(0.5, -90.0); // from the north at 2 m/s
+        assert!(q.velocity_mps[0].abs() < 1e-12 && (q.velocity_mps[1] + 2.0).abs() < 1e-12);
+        assert_eq!(q.velocity_mps[2], 0.5);
+        let bad = WindParams {
+            from_deg: Some(90.0),
+            speed_mps: Some(4.0),
+            velocity_mps: [1.0, 0.0, 0.0],
+            ..Default::default()
+        };
+        assert_eq!(bad.validate().unwrap_err().key, "wind.from_deg");
+        let half = WindParams {
+            from_deg: Some(90.0),
+            ..Default::default()
+        };
+        assert_eq!(half.validate().unwrap_err().key, "wind.speed_mps");
+    }
+
+    #[test]
     fn one_minus_cosine_reaches_amplitude_and_holds() {
         assert_eq!(one_minus_cosine_shape(-1.0, 2.0, None), 0.0);
         assert!((one_minus_cosine_shape(1.0, 2.0, None) - 0.5).abs() < 1e-15);
@@ -642,6 +850,8 @@ mod tests {
         let p = WindParams {
             velocity_mps: [1.0, 0.0, 0.0],
             shear: Some(ShearParams {
+                reference_from_deg: None,
+                reference_speed_mps: None,
                 law: ShearLaw::Power,
                 reference_height_m: 10.0,
                 reference_velocity_mps: [0.0, 2.0],
@@ -651,6 +861,7 @@ mod tests {
             gust: Some(GustParams {
                 amplitude_mps: 4.0,
                 direction: [0.0, 2.0, 0.0],
+                from_deg: None,
                 start_time_s: Some(10.0),
                 duration_s: Some(2.0),
                 hold_s: None,
@@ -672,6 +883,8 @@ mod tests {
     fn log_law_is_zero_at_roughness_length_and_reference_at_reference_height() {
         let p = WindParams {
             shear: Some(ShearParams {
+                reference_from_deg: None,
+                reference_speed_mps: None,
                 law: ShearLaw::Log,
                 reference_height_m: 10.0,
                 reference_velocity_mps: [5.0, 0.0],
@@ -691,6 +904,7 @@ mod tests {
             gust: Some(GustParams {
                 amplitude_mps: 6.0,
                 direction: [1.0, 0.0, 0.0],
+                from_deg: None,
                 start_time_s: None,
                 duration_s: None,
                 hold_s: None,
@@ -713,6 +927,7 @@ mod tests {
             gust: Some(GustParams {
                 amplitude_mps: 6.0,
                 direction: [1.0, 0.0, 0.0],
+                from_deg: None,
                 start_time_s: Some(1.0),
                 duration_s: Some(1.0),
                 hold_s: None,

@@ -62,6 +62,7 @@ fn lateral_gust_excites_a_decaying_swing_and_the_system_drifts_with_the_wind() {
         gust: Some(GustParams {
             amplitude_mps: 4.0,
             direction: [1.0, 0.0, 0.0],
+            from_deg: None,
             start_time_s: Some(30.0),
             duration_s: Some(1.0),
             hold_s: None,

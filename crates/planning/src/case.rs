@@ -8,8 +8,10 @@ use paradyn_flight::{
     simulate_with, CanopyTable, Control, FlightParams, Model, Outcome, ParachuteBody,
     PayloadParams, PayloadTable, RunSettings, TableLoads, WindField, WindParams, WindProfile,
 };
+use paradyn_flight::{AirDensity, SoundingAtmosphere};
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 /// Everything one table-driven 9DOF drop needs, parsed by the caller (this crate does no I/O):
 /// the config sections `flight`, `payload`, `wind`, the parachute geometry, the two
@@ -30,8 +32,10 @@ pub struct DropCase {
     pub payload_table: PayloadTable,
     /// Section `wind`.
     pub wind: WindParams,
-    /// Parsed `wind.profile_table`, if any.
+    /// Parsed `wind.profile_table`, or the wind levels of `wind.sounding`, if any.
     pub wind_profile: Option<WindProfile>,
+    /// The atmosphere of `wind.sounding` (with `wind.sounding_atmosphere`); `None`: US76.
+    pub atmosphere: Option<Arc<SoundingAtmosphere>>,
 }
 
 impl DropCase {
@@ -45,6 +49,7 @@ impl DropCase {
             payload_table: PayloadTable::paper_default(),
             wind: WindParams::default(),
             wind_profile: None,
+            atmosphere: None,
         }
     }
 
@@ -58,6 +63,13 @@ impl DropCase {
             return Err(InputError::new(
                 "wind.profile_table",
                 "is set but no parsed profile was passed with it",
+            ));
+        }
+        if self.wind.sounding.is_some() && self.wind_profile.is_none() && self.atmosphere.is_none()
+        {
+            return Err(InputError::new(
+                "wind.sounding",
+                "is set but neither its wind profile nor its atmosphere was passed with it",
             ));
         }
         self.check_start_above_ground()
@@ -131,7 +143,14 @@ pub(crate) fn build_model(
         &case.flight,
     );
     let field = WindField::new(wind, profile, case.flight.max_time_s);
-    Model::new(loads, field, payload, &case.flight, &case.body)
+    let mut model = Model::new(loads, field, payload, &case.flight, &case.body);
+    if let Some(a) = &case.atmosphere {
+        model.air = AirDensity::Sounding {
+            ground_elevation_m: case.flight.ground_elevation_m,
+            atmosphere: Arc::clone(a),
+        };
+    }
+    model
 }
 
 /// The canopy table with its C_D column scaled by `k` (lift and moment unchanged).

@@ -7,16 +7,19 @@
 //! function of `(seed, i)`: results do not depend on the number of threads or on the order in
 //! which rayon schedules the runs, and are collected by index. Every run draws the same
 //! amount of randomness whatever is enabled (two uniforms per uncertain input in a fixed order,
-//! then one `u64` for the turbulence seed), so switching one input on does not change the
-//! draws of the others.
+//! then one `u64` for the turbulence seed, then two uniforms each for the wind scale and
+//! turn), so switching one input on does not change the draws of the others.
 //!
 //! # Inputs drawn per run
 //! Offsets (a distribution `none` means 0): release point east/north/altitude, release
 //! velocity east/north/up, a constant wind offset east/north (added to `wind.velocity_mps`
-//! over the whole altitude range), the payload mass offset (the payload's inertia is scaled with
+//! over the whole altitude range, after the scale and turn below), the payload mass offset (the payload's inertia is scaled with
 //! its mass: same shape, different density). Factors (`none` means 1): the canopy C_D scale
 //! (the whole C_D column of the canopy table; C_m unchanged). With
 //! `random_turbulence_seed = true` each run replaces `wind.turbulence.seed` by its own draw.
+//! The mean wind profile (constant wind, shear, tabulated profile or sounding) is scaled by
+//! `wind_profile_scale` (`none` = 1) and turned by `wind_profile_rotation_deg` (`none` = 0,
+//! positive veers); these two are drawn after the turbulence seed.
 //!
 //! A normal draw uses Box-Muller, `z = sqrt(-2 ln(1 - u1)) cos(2 pi u2)`; a uniform one
 //! `low + (high - low) u1`.
@@ -143,6 +146,13 @@ pub struct DispersionParams {
     pub wind_east_mps: Distribution,
     /// Constant wind offset north for the whole run, m/s.
     pub wind_north_mps: Distribution,
+    /// Factor on the mean wind (constant, shear and the tabulated profile or sounding) for the
+    /// whole run (`none` = 1): a forecast's speed error. A normal draw below 0 is taken as 0
+    /// (calm; 3e-7 of the draws at sigma 0.2).
+    pub wind_profile_scale: Distribution,
+    /// Turn of the mean wind, deg, in the sense of the wind direction (positive veers:
+    /// from 270 to 280 deg), for the whole run (`none` = 0): a forecast's direction error.
+    pub wind_profile_rotation_deg: Distribution,
     /// Give each run its own Dryden turbulence seed (needs `wind.turbulence`). Default false.
     pub random_turbulence_seed: bool,
     /// Payload mass offset, kg (inertia scales with mass).
@@ -216,6 +226,8 @@ impl DispersionParams {
             release_velocity_up_mps: Distribution::None,
             wind_east_mps: Distribution::None,
             wind_north_mps: Distribution::None,
+            wind_profile_scale: Distribution::None,
+            wind_profile_rotation_deg: Distribution::None,
             random_turbulence_seed: false,
             mass_offset_kg: Distribution::None,
             cd_scale: Distribution::None,
@@ -267,11 +279,22 @@ impl DispersionParams {
         for (k, d) in self.inputs() {
             d.validate(k)?;
         }
+        self.wind_profile_scale.validate("wind_profile_scale")?;
+        self.wind_profile_rotation_deg
+            .validate("wind_profile_rotation_deg")?;
         if self.cd_scale.plausible_min(1.0) <= 0.0 {
             return Err(InputError::new(
                 "cd_scale",
                 "must stay positive: need low > 0 (uniform) or mean > 6 sigma (normal)",
             ));
+        }
+        if let Distribution::Uniform { low, .. } = self.wind_profile_scale {
+            if low < 0.0 {
+                return Err(InputError::new(
+                    "wind_profile_scale",
+                    format!("low must be >= 0 (a negative factor reverses the wind), got {low}"),
+                ));
+            }
         }
         if let Some(o) = &self.geodetic_origin {
             o.validate()?;
@@ -322,6 +345,16 @@ pub struct RunInputs {
     pub cd_scale: f64,
     /// Turbulence seed (when randomised).
     pub turbulence_seed: Option<u64>,
+    /// Factor on the mean wind.
+    #[serde(default = "one")]
+    pub wind_scale: f64,
+    /// Turn of the mean wind, deg.
+    #[serde(default)]
+    pub wind_rotation_deg: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// How a run ended ([`LandingStatus`]; the name is kept for the API).
@@ -355,7 +388,7 @@ impl RunRecord {
 landing_time_s,canopy_alpha_deg,descent_rate_mps,end_time_s,release_offset_east_m,release_offset_north_m,release_offset_up_m,\
 release_velocity_offset_east_mps,release_velocity_offset_north_mps,\
 release_velocity_offset_up_mps,wind_offset_east_mps,wind_offset_north_mps,mass_kg,cd_scale,\
-turbulence_seed";
+turbulence_seed,wind_scale,wind_rotation_deg";
 
     /// The record as CSV fields (empty for absent values; floats in shortest round-trip form).
     pub fn csv_fields(&self) -> Vec<String> {
@@ -382,6 +415,8 @@ turbulence_seed";
             f(i.mass_kg),
             f(i.cd_scale),
             i.turbulence_seed.map(|s| s.to_string()).unwrap_or_default(),
+            f(i.wind_scale),
+            f(i.wind_rotation_deg),
         ]
     }
 }
@@ -546,6 +581,14 @@ pub fn draw_inputs(params: &DispersionParams, nominal_mass_kg: f64, index: usize
         v[k] = d.sample(if *key == "cd_scale" { 1.0 } else { 0.0 }, u1, u2);
     }
     let turb_seed = rng.next_u64();
+    // Drawn after the turbulence seed so that the draws above stay those of earlier versions.
+    let mut wind_draw = |d: &Distribution, neutral: f64| {
+        let u1: f64 = rng.random();
+        let u2: f64 = rng.random();
+        d.sample(neutral, u1, u2)
+    };
+    let wind_scale = wind_draw(&params.wind_profile_scale, 1.0).max(0.0);
+    let wind_rotation_deg = wind_draw(&params.wind_profile_rotation_deg, 0.0);
     RunInputs {
         release_offset_m: [v[0], v[1], v[2]],
         release_velocity_offset_mps: [v[3], v[4], v[5]],
@@ -554,6 +597,8 @@ pub fn draw_inputs(params: &DispersionParams, nominal_mass_kg: f64, index: usize
         mass_kg: (nominal_mass_kg + v[8]).max(1e-3 * nominal_mass_kg),
         cd_scale: v[9].max(1e-3),
         turbulence_seed: params.random_turbulence_seed.then_some(turb_seed),
+        wind_scale,
+        wind_rotation_deg,
     }
 }
 
@@ -583,14 +628,24 @@ fn fly_run(
     payload.mass_kg = inputs.mass_kg;
     payload.inertia_axial_kg_m2 *= ratio;
     payload.inertia_transverse_kg_m2 *= ratio;
-    let mut wind = case.wind.clone();
+    let (k, deg) = (inputs.wind_scale, inputs.wind_rotation_deg);
+    let turned = k != 1.0 || deg != 0.0;
+    let mut wind = if turned {
+        case.wind.mean_scaled_rotated(k, deg)
+    } else {
+        case.wind.clone()
+    };
+    let profile = match &case.wind_profile {
+        Some(p) if turned => Some(p.scaled_rotated(k, deg)),
+        p => p.clone(),
+    };
     wind.velocity_mps[0] += inputs.wind_offset_mps[0];
     wind.velocity_mps[1] += inputs.wind_offset_mps[1];
     if let (Some(s), Some(t)) = (inputs.turbulence_seed, wind.turbulence.as_mut()) {
         t.seed = s;
     }
     let canopy = scale_canopy_drag(&case.canopy_table, inputs.cd_scale);
-    let model = build_model(case, &payload, canopy, &wind, case.wind_profile.clone());
+    let model = build_model(case, &payload, canopy, &wind, profile);
     let mut flight = case.flight.clone();
     let (r0, v0) = release_of(&flight);
     let o = inputs.release_offset_m;
@@ -635,11 +690,13 @@ pub fn failure_message(r: &RunRecord) -> String {
     };
     format!(
         "run {}: {why}; inputs: release offset {:?} m, velocity offset {:?} m/s, wind offset \
-         {:?} m/s, mass {:.2} kg, C_D scale {:.4}",
+         {:?} m/s, wind scale {:.3}, wind turn {:.1} deg, mass {:.2} kg, C_D scale {:.4}",
         r.index,
         i.release_offset_m,
         i.release_velocity_offset_mps,
         i.wind_offset_mps,
+        i.wind_scale,
+        i.wind_rotation_deg,
         i.mass_kg,
         i.cd_scale
     )

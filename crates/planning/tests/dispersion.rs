@@ -458,3 +458,84 @@ fn the_default_dispersion_disperses_realistic_inputs() {
         }
     );
 }
+
+/// Dispersion of the wind profile: each run's mean wind (here a constant wind given by
+/// direction plus a sheared table) is scaled by `k` and turned by `deg`, and the drift of a
+/// drop is linear in the wind, so every run lands at the nominal drift scaled by `k` and
+/// turned by `deg` (clockwise: the wind from 250 deg turned +20 deg comes from 270 deg).
+#[test]
+fn wind_profile_scale_and_turn_scale_and_turn_the_drift() {
+    use paradyn_flight::wind::scale_rotate;
+    let mut case = DropCase::paper_default();
+    case.flight.initial.altitude_m = 400.0;
+    case.wind.from_deg = Some(250.0);
+    case.wind.speed_mps = Some(3.0);
+    case.wind.profile_table = Some("table.csv".into());
+    case.wind_profile = Some(paradyn_flight::WindProfile {
+        altitude_m: vec![0.0, 200.0, 400.0],
+        east_mps: vec![0.0, 2.0, 5.0],
+        north_mps: vec![0.0, 1.0, 1.0],
+    });
+    let nominal = run(
+        &case,
+        &DispersionParams {
+            runs: 1,
+            ..DispersionParams::exact()
+        },
+    );
+    let d = nominal.records[0].landing_m.unwrap();
+    let len = d[0].hypot(d[1]);
+    assert!(len > 150.0, "a real drift: {d:?}");
+    let p = DispersionParams {
+        runs: 12,
+        wind_profile_scale: Distribution::Normal {
+            mean: None,
+            sigma: 0.2,
+        },
+        wind_profile_rotation_deg: Distribution::Uniform {
+            low: -40.0,
+            high: 40.0,
+        },
+        ..DispersionParams::exact()
+    };
+    let r = run(&case, &p);
+    assert_eq!(r.runs_landed, 12);
+    let (mut spread, mut worst) = (0.0f64, 0.0f64);
+    for rec in &r.records {
+        let (k, deg) = (rec.inputs.wind_scale, rec.inputs.wind_rotation_deg);
+        spread = spread.max(deg.abs());
+        let expect = scale_rotate(d, k, deg);
+        let got = rec.landing_m.unwrap();
+        let err = (got[0] - expect[0]).hypot(got[1] - expect[1]);
+        worst = worst.max(err / len);
+        assert!(
+            err < 0.02 * len,
+            "run {}: k {k:.3}, turn {deg:.1} deg: landed {got:?}, expected {expect:?}",
+            rec.index
+        );
+    }
+    eprintln!("scaled and turned drift: worst {:.3} % of the drift", 100.0 * worst);
+    assert!(spread > 20.0, "the draws turn the wind: {spread}");
+    // The other inputs' draws are those of a dispersion without the wind terms.
+    let q = DispersionParams {
+        runs: 4,
+        release_east_m: Distribution::Normal {
+            mean: None,
+            sigma: 10.0,
+        },
+        ..p.clone()
+    };
+    let without = DispersionParams {
+        wind_profile_scale: Distribution::None,
+        wind_profile_rotation_deg: Distribution::None,
+        ..q.clone()
+    };
+    for i in 0..4 {
+        let (a, b) = (
+            paradyn_planning::draw_inputs(&q, 1.0, i),
+            paradyn_planning::draw_inputs(&without, 1.0, i),
+        );
+        assert_eq!(a.release_offset_m, b.release_offset_m);
+        assert_eq!((b.wind_scale, b.wind_rotation_deg), (1.0, 0.0));
+    }
+}

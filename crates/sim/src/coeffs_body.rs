@@ -162,8 +162,8 @@ impl BodyTunnel {
         v_mps: [f64; 3],
     ) -> Result<Self, InputError> {
         let (lo, hi) = body.extent();
-        let (fluid, _) =
-            crate::fsi::tunnel_fluid(fsi, lo, hi, body.lateral_size_m(), o_m, [0.0; 3])?;
+        let air = crate::fsi::ambient_at(o_m[2], [0.0; 3]);
+        let (fluid, _) = crate::fsi::tunnel_fluid(fsi, lo, hi, body.lateral_size_m(), o_m, air)?;
         let mut st = State::at_rest(&body.mesh.nodes);
         for i in 0..st.len() {
             st.x[i] += o_m[0];

@@ -261,10 +261,11 @@ pub fn merge_into_defaults(base: &mut toml::Table, user: toml::Table) {
 /// Keys holding file paths (or `builtin:NAME`). A relative path is made absolute against the
 /// config file's directory when loading, so the resolved `config.toml` a run writes replays
 /// from any directory (issue 13). Each is `section.key`.
-const PATH_KEYS: [&str; 5] = [
+const PATH_KEYS: [&str; 6] = [
     "flight.canopy_table",
     "flight.payload_table",
     "wind.profile_table",
+    "wind.sounding",
     "mesh.import_file",
     "coeffs.body.mesh",
 ];

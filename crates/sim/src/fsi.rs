@@ -238,6 +238,23 @@ pub struct FsiSystem {
     started: bool,
 }
 
+/// The air of a flight case at height `z_m` above its ground, with a wind: the sounding's
+/// atmosphere when the case has one, else US76, at `z_m` plus `flight.ground_elevation_m`.
+pub fn case_ambient(inputs: &FlightInputs, z_m: f64, wind_mps: [f64; 3]) -> Ambient {
+    let h = z_m + inputs.flight.ground_elevation_m;
+    match &inputs.atmosphere {
+        Some(a) => {
+            let s = a.state(h);
+            Ambient {
+                rho: s.density_kg_m3,
+                p: s.pressure_pa,
+                velocity: wind_mps,
+            }
+        }
+        None => ambient_at(h, wind_mps),
+    }
+}
+
 /// Atmosphere at a geometric altitude as the fluid's ambient air with a wind.
 pub fn ambient_at(altitude_m: f64, wind_mps: [f64; 3]) -> Ambient {
     let a = paradyn_flight::atmosphere::us76(altitude_m);
@@ -252,15 +269,14 @@ pub fn ambient_at(altitude_m: f64, wind_mps: [f64; 3]) -> Ambient {
 /// origin at `o_m`, world axes), its lateral size `scale` (Dc for the canopy): the box is
 /// `fsi.lateral_dc * scale` wide, centred on the axis through the origin, and reaches
 /// `fsi.upstream_dc * scale` below `lo` and `fsi.downstream_dc * scale` above `hi`; the air
-/// is the atmosphere's at `o_m`'s altitude (with `fsi.ambient_pressure_pa` if set) moving at
-/// `wind_mps`.
+/// is `ambient` (with `fsi.ambient_pressure_pa` if set).
 pub fn tunnel_fluid(
     fsi: &FsiParams,
     lo: [f64; 3],
     hi: [f64; 3],
     scale: f64,
     o_m: [f64; 3],
-    wind_mps: [f64; 3],
+    ambient: Ambient,
 ) -> Result<(Fluid, Ambient), InputError> {
     let half = 0.5 * fsi.lateral_dc * scale;
     let z0 = lo[2] - fsi.upstream_dc * scale;
@@ -268,7 +284,7 @@ pub fn tunnel_fluid(
     let mut fp = fsi.fluid.clone();
     fp.length_m = Some([2.0 * half, 2.0 * half, z1 - z0]);
     fp.lower_m = Some([-half, -half, z0]);
-    let mut ambient = ambient_at(o_m[2], wind_mps);
+    let mut ambient = ambient;
     if let Some(p) = fsi.ambient_pressure_pa {
         ambient.p = p;
     }
@@ -404,7 +420,8 @@ impl FsiSystem {
         } else {
             placed_extent(&mesh, &state, o_m)
         };
-        let (fluid, ambient) = tunnel_fluid(fsi, lo, hi, dc, o_m, wind_mps)?;
+        let air = case_ambient(inputs, o_m[2], wind_mps);
+        let (fluid, ambient) = tunnel_fluid(fsi, lo, hi, dc, o_m, air)?;
         let n = structure.nodes();
         let penalty = Penalty::new(fsi.coupling, n)?;
         let cp = fsi.coupling;

@@ -342,7 +342,7 @@ impl Scenario for InflateScenario {
             StartShape::Folded => run.mesh.folded.clone(),
             StartShape::Inflated => run.mesh.inflated.clone(),
         };
-        let wind = cfg.wind.velocity_mps;
+        let wind = cfg.wind.constant_mps();
         let mut sys = FsiSystem::new(
             cfg,
             fsi,

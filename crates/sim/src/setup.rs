@@ -169,6 +169,38 @@ pub fn read_flight_inputs(loaded: &Loaded<Config>) -> Result<FlightInputs, Input
             )?),
         },
     };
+    let (wind_profile, atmosphere) = match &c.wind.sounding {
+        None => (wind_profile, None),
+        Some(p) => {
+            let sounding = read_sounding(loaded, p)?;
+            let atmosphere = match (c.wind.sounding_atmosphere, sounding.atmosphere()) {
+                (false, _) if sounding.wind.is_empty() => {
+                    return Err(InputError::new(
+                        "wind.sounding",
+                        format!(
+                            "`{p}` has no wind levels and `wind.sounding_atmosphere` is false: \
+                             the sounding would not be used"
+                        ),
+                    ))
+                }
+                (false, _) => None,
+                (true, Some(a)) => Some(std::sync::Arc::new(a)),
+                (true, None) => {
+                    return Err(InputError::new(
+                        "wind.sounding_atmosphere",
+                        format!(
+                            "is true but the sounding `{p}` has no level with pressure and \
+                             temperature: set it false to keep US76"
+                        ),
+                    ))
+                }
+            };
+            (
+                sounding.wind_profile(c.flight.ground_elevation_m),
+                atmosphere,
+            )
+        }
+    };
     let inputs = FlightInputs {
         payload: c.payload.clone(),
         flight: c.flight.clone(),
@@ -177,9 +209,22 @@ pub fn read_flight_inputs(loaded: &Loaded<Config>) -> Result<FlightInputs, Input
         canopy_table,
         payload_table,
         wind_profile,
+        atmosphere,
     };
     inputs.validate()?;
     Ok(inputs)
+}
+
+/// Read and parse the sounding named by `wind.sounding`.
+fn read_sounding(loaded: &Loaded<Config>, p: &str) -> Result<paradyn_flight::Sounding, InputError> {
+    match builtin_or_file(loaded, "wind.sounding", p)? {
+        Source::Builtin(name) => Err(unknown_builtin("wind.sounding", &name, "(none)")),
+        Source::File(path, text) => paradyn_flight::Sounding::parse(
+            &text,
+            &path.display().to_string(),
+            loaded.config.wind.sounding_format,
+        ),
+    }
 }
 
 /// Total real mass (payload, canopy, lines), kg.

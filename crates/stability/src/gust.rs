@@ -257,6 +257,7 @@ impl GustSetup<'_> {
                 gust: Some(GustParams {
                     amplitude_mps: amplitude,
                     direction: [dir.x, dir.y, 0.0],
+                    from_deg: None,
                     start_time_s: Some(p.gust_onset_s),
                     duration_s: Some(self.ramp_s),
                     hold_s: p.gust_hold_s,

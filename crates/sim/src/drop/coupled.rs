@@ -312,7 +312,7 @@ fn coupled_system(
         &folded,
         o.into(),
         v.into(),
-        cfg.wind.velocity_mps,
+        cfg.wind.constant_mps(),
         crate::fsi::PayloadMode::Free,
         &[],
         &s1.q_parachute(),
