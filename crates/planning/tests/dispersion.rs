@@ -514,7 +514,10 @@ fn wind_profile_scale_and_turn_scale_and_turn_the_drift() {
             rec.index
         );
     }
-    eprintln!("scaled and turned drift: worst {:.3} % of the drift", 100.0 * worst);
+    eprintln!(
+        "scaled and turned drift: worst {:.3} % of the drift",
+        100.0 * worst
+    );
     assert!(spread > 20.0, "the draws turn the wind: {spread}");
     // The other inputs' draws are those of a dispersion without the wind terms.
     let q = DispersionParams {

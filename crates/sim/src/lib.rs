@@ -2,6 +2,7 @@
 //! mesh, stability, ...). It composes the physics crates and writes through `record`; it never
 //! parses command lines and never prints: progress and messages go through [`RunContext`].
 
+pub mod api;
 pub mod checkpoint;
 pub mod config;
 pub mod context;
