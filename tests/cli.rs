@@ -881,7 +881,7 @@ const SOUNDING_WIND: [(f64, f64, f64); 8] = [
 /// the levels and held beyond them.
 fn sounding_wind_at(h: f64) -> [f64; 2] {
     let vec = |(_, d, s): (f64, f64, f64)| {
-        let (d, s) = ((d as f64).to_radians(), s * 1852.0 / 3600.0);
+        let (d, s) = (d.to_radians(), s * 1852.0 / 3600.0);
         [-s * d.sin(), -s * d.cos()]
     };
     let l = &SOUNDING_WIND;
@@ -1033,5 +1033,194 @@ fn a_sounding_atmosphere_sets_the_descent_rate() {
     expect_bad_input(
         &["--set", "wind.from_deg=270", "--set", "wind.speed_mps=-1"],
         "wind.speed_mps",
+    );
+}
+
+/// Every message of `topic` in the MCAP file at `path`: (log time ns, JSON).
+fn mcap_messages(path: &Path, topic: &str) -> Vec<(u64, serde_json::Value)> {
+    let bytes = std::fs::read(path).unwrap();
+    mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .filter(|m| m.channel.topic == topic)
+        .map(|m| (m.log_time, serde_json::from_slice(&m.data).unwrap()))
+        .collect()
+}
+
+/// Foxglove's 3D and Map panels: `/tf` has distinct frames for the joint, the parachute's and
+/// the payload's centres of mass; `/scene` carries the documented entities with every field
+/// of the `foxglove.SceneUpdate` schema; `/gps` the payload's position; log times are on the
+/// configured release time; `trajectory.kml` holds the path, release and landing.
+#[test]
+fn a_drop_record_carries_the_scene_frames_and_a_real_clock() {
+    let d = tmp("scene").join("run");
+    let o = drop_with(
+        &d,
+        &[
+            "flight.initial.altitude_m=120",
+            "output.release_time_utc=\"2026-12-21T12:00:00Z\"",
+            "output.geodetic_origin={lat_deg=35.0,lon_deg=-79.0,height_m=100.0}",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mcap = d.join("run.mcap");
+    let s = paradyn_record::mcap::inspect(&mcap).unwrap();
+    for (topic, schema) in [
+        ("/scene", "foxglove.SceneUpdate"),
+        ("/gps", "foxglove.LocationFix"),
+        ("/tf", "foxglove.FrameTransform"),
+    ] {
+        assert_eq!(s.channel(topic).unwrap().schema_name, schema, "{topic}");
+    }
+    let epoch_ns = 1_797_854_400u64 * 1_000_000_000;
+    assert_eq!(
+        s.start_ns,
+        Some(epoch_ns),
+        "the record starts at the release time"
+    );
+    // Frames at release: hanging vertically, the parachute's cm 12.71 m above O, the
+    // payload's 0.6 m below.
+    let tf = mcap_messages(&mcap, "/tf");
+    let at0: Vec<&serde_json::Value> = tf
+        .iter()
+        .filter(|(t, _)| *t == epoch_ns)
+        .map(|(_, m)| m)
+        .collect();
+    let z = |child: &str| {
+        let m = at0.iter().find(|m| m["child_frame_id"] == child).unwrap();
+        assert_eq!(m["timestamp"]["sec"], 1_797_854_400u64);
+        assert_eq!(m["parent_frame_id"], "world");
+        m["translation"]["z"].as_f64().unwrap()
+    };
+    assert_eq!(z("joint"), 120.0);
+    assert!(
+        (z("parachute") - 120.0 - 12.708).abs() < 0.01,
+        "{}",
+        z("parachute")
+    );
+    assert!((z("payload") - 119.4).abs() < 1e-9, "{}", z("payload"));
+    // The scene: the entities, each with every field the schema lists.
+    let schema: serde_json::Value =
+        serde_json::from_str(paradyn_record::mcap::foxglove::SCENE_UPDATE.json_schema).unwrap();
+    let fields = schema["properties"]["entities"]["items"]["properties"]
+        .as_object()
+        .unwrap();
+    let scene = mcap_messages(&mcap, "/scene");
+    let (t0, first) = &scene[0];
+    assert_eq!(*t0, epoch_ns);
+    let entities = first["entities"].as_array().unwrap();
+    let by_id = |id: &str| entities.iter().find(|e| e["id"] == id).unwrap();
+    for e in entities {
+        for f in fields.keys() {
+            assert!(!e[f].is_null(), "entity {} lacks `{f}`", e["id"]);
+        }
+    }
+    let canopy = by_id("canopy");
+    assert_eq!(canopy["frame_id"], "parachute");
+    assert_eq!(canopy["frame_locked"], true);
+    let tri = &canopy["triangles"][0];
+    let (np, ni) = (
+        tri["points"].as_array().unwrap().len(),
+        tri["indices"].as_array().unwrap().len(),
+    );
+    assert!(
+        np > 100 && ni % 3 == 0 && ni > 3 * 100,
+        "{np} points, {ni} indices"
+    );
+    assert!(tri["indices"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|i| (i.as_u64().unwrap() as usize) < np));
+    assert_eq!(by_id("rigging")["lines"][0]["type"], 2);
+    let cube = &by_id("payload")["cubes"][0]["size"];
+    assert_eq!(
+        (cube["x"].as_f64(), cube["y"].as_f64()),
+        (Some(1.2), Some(0.3))
+    );
+    let track = by_id("trajectory");
+    assert_eq!(
+        (track["frame_id"].as_str(), &track["lines"][0]["type"]),
+        (Some("world"), &0.into())
+    );
+    let last = &scene.last().unwrap().1["entities"];
+    let strip = last
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["id"] == "trajectory")
+        .unwrap()["lines"][0]["points"]
+        .as_array()
+        .unwrap()
+        .len();
+    assert!(strip > 5, "the trajectory grows: {strip} points");
+    // GPS: the payload over the origin at release, ellipsoidal height 100 + 119.4 m.
+    let gps = mcap_messages(&mcap, "/gps");
+    let g = &gps[0].1;
+    assert!((g["latitude"].as_f64().unwrap() - 35.0).abs() < 1e-9);
+    assert!((g["longitude"].as_f64().unwrap() + 79.0).abs() < 1e-9);
+    assert!((g["altitude"].as_f64().unwrap() - 219.4).abs() < 1e-6);
+    assert_eq!(
+        gps.len(),
+        s.channel("/flight/state").unwrap().message_count as usize
+    );
+    // The CSV export gives times since release again.
+    let o = run(&[
+        "inspect",
+        mcap.to_str().unwrap(),
+        "--topic",
+        "/gps",
+        "--csv",
+    ]);
+    let csv = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        csv.lines().nth(1).unwrap().starts_with("0.0,"),
+        "{csv:.200}"
+    );
+    // KML of the trajectory.
+    let kml = std::fs::read_to_string(d.join("trajectory.kml")).unwrap();
+    let doc = roxmltree::Document::parse(&kml).unwrap();
+    let names: Vec<&str> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("Placemark"))
+        .filter_map(|p| p.children().find(|c| c.has_tag_name("name")))
+        .filter_map(|n| n.text())
+        .collect();
+    assert_eq!(names, ["path", "release", "landing"]);
+    // The Foxglove layout of docs/ names topics and fields this record has.
+    let layout: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string("docs/foxglove-layout.json").unwrap())
+            .unwrap();
+    let panels = layout["configById"].as_object().unwrap();
+    let mut checked = 0;
+    for (id, p) in panels {
+        for path in p["paths"].as_array().into_iter().flatten() {
+            let v = path["value"].as_str().unwrap();
+            let (topic, field) = v.split_once('.').unwrap();
+            let field = field.split('[').next().unwrap();
+            let msg = &mcap_messages(&mcap, topic)[0].1;
+            assert!(!msg[field].is_null(), "{id}: {v} is not in the record");
+            checked += 1;
+        }
+        for k in ["followTopic", "topicToRender"] {
+            if let Some(t) = p[k].as_str() {
+                assert!(s.channel(t).is_some(), "{id}: {t}");
+                checked += 1;
+            }
+        }
+        for t in p["topics"]
+            .as_object()
+            .into_iter()
+            .flatten()
+            .map(|(t, _)| t)
+        {
+            assert!(s.channel(t).is_some(), "{id}: {t}");
+            checked += 1;
+        }
+    }
+    assert!(checked >= 8, "{checked}");
+    expect_bad_input(
+        &["--set", "output.release_time_utc=\"21 Dec 2026\""],
+        "output.release_time_utc",
     );
 }

@@ -72,6 +72,37 @@ fn inflation_from_the_folded_cone_opens_decelerates_and_is_thread_independent() 
     for name in ["Name=\"wrinkle_state\"", "Name=\"wrinkle_direction\""] {
         assert!(vtu.contains(name), "{name} missing in the canopy snapshot");
     }
+    // The record's 3D scene: the deforming FEM mesh at each canopy snapshot, in `world`.
+    let bytes = std::fs::read(a.join("run.mcap")).unwrap();
+    let scenes: Vec<serde_json::Value> = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .filter(|m| m.channel.topic == "/scene")
+        .map(|m| serde_json::from_slice(&m.data).unwrap())
+        .collect();
+    let snapshots = std::fs::read_dir(a.join("vtk"))
+        .unwrap()
+        .filter(|e| {
+            let n = e.as_ref().unwrap().file_name();
+            n.to_string_lossy().starts_with("canopy_")
+        })
+        .count();
+    assert_eq!(
+        scenes.len(),
+        snapshots,
+        "one /scene update per canopy snapshot"
+    );
+    let fem = &scenes[0]["entities"][0];
+    assert_eq!(
+        (fem["id"].as_str(), fem["frame_id"].as_str()),
+        (Some("canopy_fem"), Some("world"))
+    );
+    let tri = &fem["triangles"][0];
+    let np = tri["points"].as_array().unwrap().len();
+    assert!(
+        np > 1000 && vtu.contains(&format!("NumberOfPoints=\"{np}\"")),
+        "{np} points"
+    );
     let rows = std::fs::read_to_string(a.join("inflation.csv")).unwrap();
     assert!(rows.lines().count() > 100);
     // Same config, 1 and 2 threads: identical numbers.

@@ -47,9 +47,14 @@ fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
 
 /// Run `drop` (with `extra` args) uninterrupted into `a`, paused at `pause_s` into `b` and
 /// resumed; the two must agree bit for bit.
+/// Both runs of a comparison on the same clock (the default is the wall clock at the start).
+const SAME_CLOCK: [&str; 2] = ["--set", "output.release_time_utc=\"2026-12-21T12:00:00Z\""];
+
 fn paused_and_resumed_equals_uninterrupted(name: &str, extra: &[&str], pause_s: &str) {
     let d = tmp(name);
     let (a, b) = (d.join("a"), d.join("b"));
+    let extra = [extra, &SAME_CLOCK[..]].concat();
+    let extra = extra.as_slice();
     let mut args = vec!["drop", "--quiet", "--out", a.to_str().unwrap()];
     args.extend_from_slice(extra);
     let o = run(&args);
@@ -229,13 +234,15 @@ fn a_killed_run_resumes_from_its_periodic_checkpoint() {
 }
 
 /// The coarse coupled case: a hybrid drop from 100 m.
-const COARSE_HYBRID_100M: [&str; 6] = [
+const COARSE_HYBRID_100M: [&str; 8] = [
     "--config",
     "solver-configs/fsi-coarse.toml",
     "--set",
     "flight.fidelity=\"hybrid\"",
     "--set",
     "flight.initial.altitude_m=100",
+    SAME_CLOCK[0],
+    SAME_CLOCK[1],
 ];
 
 /// The coupled drop's checks: `summary.json` without the wall times.

@@ -8,7 +8,8 @@ import os
 import subprocess
 import threading
 import time
-import _thread
+import signal
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -183,15 +184,29 @@ def test_the_gil_is_released_during_a_run(tmp_path):
 
 
 def test_ctrl_c_stops_the_run_and_finalises_its_outputs(tmp_path):
+    # A real SIGINT, as Ctrl-C sends it, to a Python process in the middle of a long run.
     out = tmp_path / "interrupted"
-    timer = threading.Timer(0.5, _thread.interrupt_main)
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        paradyn.dispersion(out=out, set={
-            "dispersion.runs": 20000,
-            "flight.initial.altitude_m": 300,
-            "output.plots": False,
-        })
-    timer.cancel()
-    assert (out / "config.toml").is_file()
-    assert (out / "summary.json").is_file()
+    code = (
+        "import paradyn, sys\n"
+        "try:\n"
+        f"    paradyn.dispersion(out={str(out)!r}, set={{'dispersion.runs': 200000,\n"
+        "        'flight.initial.altitude_m': 300, 'output.plots': False})\n"
+        "except KeyboardInterrupt:\n"
+        "    sys.exit(42)\n"
+    )
+    child = subprocess.Popen([sys.executable, "-c", code])
+    try:
+        for _ in range(6000):
+            if (out / "config.toml").is_file():
+                break
+            time.sleep(0.01)
+        assert (out / "config.toml").is_file(), "the run did not start"
+        time.sleep(0.3)
+        child.send_signal(signal.SIGINT)
+        assert child.wait(timeout=120) == 42, "KeyboardInterrupt was not raised"
+    finally:
+        if child.poll() is None:
+            child.kill()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary, "the interrupted run finalised its summary"
+    assert (out / "run.mcap").is_file()

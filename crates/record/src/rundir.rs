@@ -29,6 +29,61 @@ pub fn utc_timestamp(t: SystemTime) -> String {
     )
 }
 
+/// Formats seconds since the Unix epoch as RFC 3339 UTC, `YYYY-MM-DDTHH:MM:SSZ`.
+pub fn rfc3339_utc(secs: u64) -> String {
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    let (y, m, d) = civil_from_days(days as i64);
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}
+
+/// Parses an RFC 3339 UTC time `YYYY-MM-DDTHH:MM:SSZ` (seconds since the Unix epoch; years
+/// 1970 to 2105, whole seconds, `Z` or `+00:00`).
+pub fn parse_rfc3339_utc(s: &str) -> Result<u64, String> {
+    let bad = || format!("`{s}` is not an RFC 3339 UTC time like 2026-12-21T12:00:00Z");
+    let t = s.trim();
+    let body = t
+        .strip_suffix('Z')
+        .or_else(|| t.strip_suffix("+00:00"))
+        .ok_or_else(bad)?;
+    let (date, time) = body.split_once(['T', ' ']).ok_or_else(bad)?;
+    let num = |v: &str, lo: i64, hi: i64| -> Result<i64, String> {
+        let n: i64 = v.parse().map_err(|_| bad())?;
+        if (lo..=hi).contains(&n) && !v.is_empty() && v.bytes().all(|b| b.is_ascii_digit()) {
+            Ok(n)
+        } else {
+            Err(bad())
+        }
+    };
+    let d: Vec<&str> = date.split('-').collect();
+    let c: Vec<&str> = time.split(':').collect();
+    if d.len() != 3 || c.len() != 3 {
+        return Err(bad());
+    }
+    let (y, mo, da) = (num(d[0], 1970, 2105)?, num(d[1], 1, 12)?, num(d[2], 1, 31)?);
+    let (h, mi, se) = (num(c[0], 0, 23)?, num(c[1], 0, 59)?, num(c[2], 0, 60)?);
+    let days = days_from_civil(y, mo as u32, da as u32);
+    if civil_from_days(days) != (y, mo as u32, da as u32) {
+        return Err(format!("`{s}`: no such date"));
+    }
+    Ok((days * 86_400 + h * 3600 + mi * 60 + se) as u64)
+}
+
+/// Days since 1970-01-01 of a proleptic Gregorian date (H. Hinnant's `days_from_civil`).
+fn days_from_civil(y: i64, m: u32, d: u32) -> i64 {
+    let y = if m <= 2 { y - 1 } else { y };
+    let era = y.div_euclid(400);
+    let yoe = y.rem_euclid(400);
+    let mp = i64::from(if m > 2 { m - 3 } else { m + 9 });
+    let doy = (153 * mp + 2) / 5 + i64::from(d) - 1;
+    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    era * 146_097 + doe - 719_468
+}
+
 /// Proleptic Gregorian date from days since 1970-01-01 (H. Hinnant's `civil_from_days`).
 fn civil_from_days(z: i64) -> (i64, u32, u32) {
     let z = z + 719_468;
@@ -176,6 +231,31 @@ mod tests {
 
     fn at(secs: u64) -> String {
         utc_timestamp(UNIX_EPOCH + Duration::from_secs(secs))
+    }
+
+    #[test]
+    fn rfc3339_round_trips_and_refuses_malformed_times() {
+        // 2026-12-21T12:00:00Z = 1_797_854_400 s (20808 days since 1970 plus 12 h).
+        assert_eq!(parse_rfc3339_utc("2026-12-21T12:00:00Z"), Ok(1_797_854_400));
+        assert_eq!(rfc3339_utc(1_797_854_400), "2026-12-21T12:00:00Z");
+        assert_eq!(parse_rfc3339_utc("1970-01-01T00:00:00+00:00"), Ok(0));
+        assert_eq!(parse_rfc3339_utc("2024-02-29T23:59:59Z"), Ok(1_709_251_199));
+        for s in 0..2000u64 {
+            let t = s * 86_399 * 24;
+            assert_eq!(parse_rfc3339_utc(&rfc3339_utc(t)), Ok(t));
+        }
+        for bad in [
+            "2026-12-21",
+            "2026-12-21T12:00:00",
+            "2026-13-01T00:00:00Z",
+            "2025-02-29T00:00:00Z",
+            "2026-12-21T24:00:00Z",
+            "2026-12-21T12:00:00+01:00",
+            "1969-12-31T23:59:59Z",
+            "2026-1a-21T12:00:00Z",
+        ] {
+            assert!(parse_rfc3339_utc(bad).is_err(), "{bad}");
+        }
     }
 
     #[test]

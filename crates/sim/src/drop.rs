@@ -23,7 +23,7 @@ use paradyn_flight::{
 };
 use paradyn_planning::{classify, LandingBounds, LandingCheck, LandingStatus};
 use paradyn_record::csv::TableRow;
-use paradyn_record::mcap::foxglove::{self, FrameTransform, Log, LogLevel, Time};
+use paradyn_record::mcap::foxglove::{self, Log, LogLevel};
 use paradyn_record::mcap::{ns_from_secs, schema_from_example, ChannelId, McapRecorder};
 use paradyn_record::plot::{line_plot, Series};
 use serde::{Deserialize, Serialize};
@@ -158,11 +158,17 @@ pub struct FlightChannels {
     aero: ChannelId,
     tf: ChannelId,
     log: ChannelId,
+    scene: crate::scene::SceneChannels,
 }
 
 impl FlightChannels {
-    /// Register the flight channels and store the resolved config.
-    pub fn open(rec: &mut McapRecorder, config_toml: &str) -> Result<Self, SimError> {
+    /// Register the flight channels (with the 3D scene of `geometry`) and store the
+    /// resolved config.
+    pub fn open(
+        rec: &mut McapRecorder,
+        config_toml: &str,
+        geometry: crate::scene::SceneGeometry,
+    ) -> Result<Self, SimError> {
         let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
         rec.config_toml(config_toml).map_err(out)?;
         let state_schema =
@@ -182,6 +188,7 @@ impl FlightChannels {
             log: rec
                 .add_foxglove_channel("/log", foxglove::LOG)
                 .map_err(out)?,
+            scene: crate::scene::SceneChannels::open(rec, geometry).map_err(out)?,
         })
     }
 
@@ -232,29 +239,10 @@ impl FlightChannels {
                 inflation: d.inflation,
             },
         )?;
-        for (child, q) in [("parachute", qp), ("payload", qb)] {
-            let q = q.quaternion();
-            rec.write(
-                self.tf,
-                ns,
-                &FrameTransform {
-                    timestamp: Time::from_ns(ns),
-                    parent_frame_id: "world".into(),
-                    child_frame_id: child.into(),
-                    translation: foxglove::Vector3 {
-                        x: r.x,
-                        y: r.y,
-                        z: r.z,
-                    },
-                    rotation: foxglove::Quaternion {
-                        x: q.i,
-                        y: q.j,
-                        z: q.k,
-                        w: q.w,
-                    },
-                },
-            )?;
+        for tf in self.scene.frames(rec.stamp(s.t), &r, &qp, &qb) {
+            rec.write(self.tf, ns, &tf)?;
         }
+        self.scene.write(rec, s.t, &r, &qb)?;
         Ok(row)
     }
 
@@ -268,7 +256,7 @@ impl FlightChannels {
         let _ = rec.write(
             self.log,
             ns_from_secs(t),
-            &Log::new(Time::from_secs(t), level, "paradyn", msg),
+            &Log::new(rec.stamp(t), level, "paradyn", msg),
         );
     }
 }
@@ -329,13 +317,58 @@ fn wrapped(points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
     out
 }
 
-/// Write `trajectory.csv` and the plots of a flight.
-pub fn write_flight_tables(ctx: &RunContext, rows: &[Row], plots: bool) -> Result<(), SimError> {
+/// Most points of the trajectory line in `trajectory.kml`.
+const KML_TRACK_POINTS: usize = 2000;
+
+/// `trajectory.kml` (Google Earth): the path of the joint O as a 3D line (absolute heights:
+/// ellipsoidal, which Google Earth takes as above mean sea level, tens of metres off the
+/// geoid), the release and the landing point.
+fn write_trajectory_kml(
+    ctx: &RunContext,
+    rows: &[Row],
+    origin: &paradyn_planning::GeodeticOrigin,
+) -> Result<(), SimError> {
+    let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
+        return Ok(());
+    };
+    let at = |r: &Row| {
+        let (lat, lon, h) = origin.enu_to_geodetic([r.x_m, r.y_m, r.z_m]);
+        serde_json::json!([lon, lat, h])
+    };
+    let step = rows.len().div_ceil(KML_TRACK_POINTS).max(1);
+    let mut line: Vec<serde_json::Value> = rows.iter().step_by(step).map(at).collect();
+    if (rows.len() - 1) % step != 0 {
+        line.push(at(last));
+    }
+    let point = |kind: &str, r: &Row| {
+        serde_json::json!({"type": "Feature", "properties": {"kind": kind, "t_s": r.t_s},
+            "geometry": {"type": "Point", "coordinates": at(r)}})
+    };
+    let fc = serde_json::json!({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {"kind": "path"},
+         "geometry": {"type": "LineString", "coordinates": line}},
+        point("release", first),
+        point("landing", last),
+    ]});
+    paradyn_record::kml::write_geojson_as_kml(ctx.path("trajectory.kml"), "paradyn drop", &fc)
+        .map_err(|e| SimError::Output(e.to_string()))
+}
+
+/// Write `trajectory.csv`, the plots of a flight and, with `output.geodetic_origin`,
+/// `trajectory.kml`.
+pub fn write_flight_tables(
+    ctx: &RunContext,
+    rows: &[Row],
+    output: &crate::setup::OutputParams,
+) -> Result<(), SimError> {
     let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
     let table: Vec<Vec<f64>> = rows.iter().map(TableRow::cells).collect();
     paradyn_record::csv::write_table(ctx.path("trajectory.csv"), Row::COLUMNS, &table)
         .map_err(out)?;
-    if !plots || rows.len() < 2 {
+    if let Some(o) = &output.geodetic_origin {
+        write_trajectory_kml(ctx, rows, o)?;
+    }
+    if !output.plots || rows.len() < 2 {
         return Ok(());
     }
     let pts = |f: &dyn Fn(&Row) -> f64| rows.iter().map(|r| (r.t_s, f(r))).collect::<Vec<_>>();
@@ -561,6 +594,30 @@ struct ResumedRecord {
     mcap: std::path::PathBuf,
     source: std::path::PathBuf,
     previous: std::path::PathBuf,
+}
+
+/// Create a drop's `run.mcap` on the clock of `output.release_time_utc` (else the record
+/// being resumed's, else the wall clock now).
+fn create_flight_record(
+    ctx: &RunContext,
+    output: &crate::setup::OutputParams,
+    resumed: Option<&ResumedRecord>,
+) -> Result<McapRecorder, SimError> {
+    let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
+    let epoch_s = match output.release_time_s()? {
+        Some(t) => t,
+        None => match resumed {
+            Some(r) => paradyn_record::mcap::inspect(&r.previous)
+                .map(|s| s.epoch_ns() / 1_000_000_000)
+                .unwrap_or(0),
+            None => std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs()),
+        },
+    };
+    let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
+    rec.set_epoch(epoch_s).map_err(out)?;
+    Ok(rec)
 }
 
 impl ResumedRecord {
@@ -856,8 +913,9 @@ impl Scenario for DropScenario {
             Some(_) => Some(ResumedRecord::move_aside(ctx)?),
             None => None,
         };
-        let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
-        let ch = FlightChannels::open(&mut rec, &loaded.resolved_toml)?;
+        let mut rec = create_flight_record(ctx, &loaded.config.output, moved.as_ref())?;
+        let geometry = crate::scene::SceneGeometry::of(&loaded.config, &inputs);
+        let ch = FlightChannels::open(&mut rec, &loaded.resolved_toml, geometry)?;
         match (&resumed, moved) {
             (Some(ck), Some(moved)) => {
                 // The record up to the checkpoint, as the first run wrote it.
@@ -937,7 +995,7 @@ impl Scenario for DropScenario {
         }
         ch.log(&mut rec, rows.last().map_or(0.0, |r| r.t_s), level, &msg);
         rec.finish().map_err(out)?;
-        write_flight_tables(ctx, &rows, loaded.config.output.plots)?;
+        write_flight_tables(ctx, &rows, &loaded.config.output)?;
         ctx.write_json("summary.json", &summary)?;
         if !matches!(
             outcome.reason,

@@ -3,7 +3,7 @@
 //! snapshots (`.vti` + `fluid.pvd`).
 
 use paradyn_record::csv::{CsvWriter, TableRow};
-use paradyn_record::mcap::foxglove::{self, Log, LogLevel, Time};
+use paradyn_record::mcap::foxglove::{self, Log, LogLevel};
 use paradyn_record::mcap::{ns_from_secs, schema_from_example, ChannelId, McapRecorder};
 use paradyn_record::vtk::{write_vtu, DataArray, Encoding, PvdSeries, UnstructuredMesh};
 use serde::{Deserialize, Serialize};
@@ -131,6 +131,8 @@ pub struct FsiRecorder {
     pub rec: McapRecorder,
     state_ch: ChannelId,
     log_ch: ChannelId,
+    /// `/scene`: the FEM mesh at each canopy snapshot (shared with a flight record's).
+    scene_ch: ChannelId,
     csv: CsvWriter,
     canopy_pvd: PvdSeries,
     fluid_pvd: PvdSeries,
@@ -176,12 +178,16 @@ impl FsiRecorder {
                 .add_foxglove_channel("/log", foxglove::LOG)
                 .map_err(out)?,
         };
+        let scene_ch = rec
+            .add_foxglove_channel("/scene", foxglove::SCENE_UPDATE)
+            .map_err(out)?;
         let csv = CsvWriter::create(ctx.path(csv_name), COLUMNS).map_err(out)?;
         std::fs::create_dir_all(ctx.path("vtk")).map_err(|e| SimError::Output(e.to_string()))?;
         Ok(Self {
             rec,
             state_ch,
             log_ch,
+            scene_ch,
             csv,
             canopy_pvd: PvdSeries::new(ctx.path("canopy.pvd")),
             fluid_pvd: PvdSeries::new(ctx.path("fluid.pvd")),
@@ -232,7 +238,7 @@ impl FsiRecorder {
         let _ = self.rec.write(
             self.log_ch,
             ns_from_secs(t),
-            &Log::new(Time::from_secs(t), level, "paradyn.fsi", msg.to_string()),
+            &Log::new(self.rec.stamp(t), level, "paradyn.fsi", msg.to_string()),
         );
     }
 
@@ -268,6 +274,11 @@ impl FsiRecorder {
         self.canopy_k += 1;
         self.canopy_pvd
             .push(sys.time_s(), format!("vtk/{name}"))
+            .map_err(out)?;
+        let t = sys.time_s();
+        let scene = crate::scene::fem_scene(self.rec.stamp(t), &pts, m);
+        self.rec
+            .write(self.scene_ch, paradyn_record::mcap::ns_from_secs(t), &scene)
             .map_err(out)
     }
 

@@ -22,4 +22,5 @@ pub mod fsi_out;
 pub mod inflate_cmd;
 pub mod mesh_cmd;
 pub mod planning_cmd;
+pub mod scene;
 pub mod stability_cmd;

@@ -87,7 +87,8 @@ impl Scenario for CarpScenario {
         ctx.progress.start("carp", params.max_iterations as f64);
         let progress = |n: usize| ctx.progress.update(n as f64, &format!("{n} flights"));
         let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
-        let ch = FlightChannels::open(&mut rec, &loaded.resolved_toml)?;
+        let geometry = crate::scene::SceneGeometry::of(&loaded.config, &case);
+        let ch = FlightChannels::open(&mut rec, &loaded.resolved_toml, geometry)?;
         let report = match solve_carp(&case, params, &progress, &ctx.interrupt) {
             Ok(r) => r,
             Err(e) => return Err(fail(ctx, rec, ch.log_channel(), e)),
@@ -138,7 +139,7 @@ impl Scenario for CarpScenario {
             ch.log(&mut rec, outcome.final_state.t, LogLevel::Error, f);
         }
         rec.finish().map_err(out)?;
-        write_flight_tables(ctx, &rows, loaded.config.output.plots)?;
+        write_flight_tables(ctx, &rows, &loaded.config.output)?;
         ctx.write_json("carp.json", &report)?;
         let mut summary = serde_json::to_value(report.summary()).expect("serialises");
         summary["recorded_flight_landing_m"] = json!(outcome.landing_position_m);

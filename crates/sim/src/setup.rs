@@ -76,6 +76,25 @@ pub struct OutputParams {
     /// (minutes to hours per simulated second); 0: none. Default 600. Checkpoints never change
     /// the numbers, so the run stays deterministic.
     pub checkpoint_wall_interval_s: f64,
+    /// Release time of a `drop`, RFC 3339 UTC (`2026-12-21T12:00:00Z`): the MCAP record's
+    /// clock, so Foxglove shows real times. Default: the wall-clock time the run started (a
+    /// resumed run keeps its record's).
+    pub release_time_utc: Option<String>,
+    /// Geodetic position of the world origin (`{ lat_deg, lon_deg, height_m }`): a `drop`
+    /// then writes `/gps` (`foxglove.LocationFix`) for Foxglove's Map panel and
+    /// `trajectory.kml`. Default none.
+    pub geodetic_origin: Option<paradyn_planning::GeodeticOrigin>,
+}
+
+impl OutputParams {
+    /// `release_time_utc` as seconds since the Unix epoch, if given.
+    pub fn release_time_s(&self) -> Result<Option<u64>, InputError> {
+        self.release_time_utc
+            .as_deref()
+            .map(paradyn_record::rundir::parse_rfc3339_utc)
+            .transpose()
+            .map_err(|e| InputError::new("output.release_time_utc", e))
+    }
 }
 
 impl Default for OutputParams {
@@ -85,6 +104,8 @@ impl Default for OutputParams {
             mcap_every: 1,
             checkpoint_interval_s: 30.0,
             checkpoint_wall_interval_s: 600.0,
+            release_time_utc: None,
+            geodetic_origin: None,
         }
     }
 }
@@ -96,6 +117,10 @@ impl Validate for Config {
         self.payload.validate()?;
         self.flight.validate()?;
         self.wind.validate()?;
+        self.output.release_time_s()?;
+        if let Some(o) = &self.output.geodetic_origin {
+            o.validate().map_err(|e| e.within("output"))?;
+        }
         if self.output.mcap_every == 0 {
             return Err(InputError::new("output.mcap_every", "must be at least 1"));
         }

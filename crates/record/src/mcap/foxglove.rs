@@ -284,6 +284,31 @@ pub struct SceneUpdate {
     pub entities: Vec<SceneEntity>,
 }
 
+/// `foxglove.LocationFix` (topic `/gps`): a WGS84 position.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LocationFix {
+    pub timestamp: Time,
+    pub frame_id: String,
+    /// Latitude, deg.
+    pub latitude: f64,
+    /// Longitude, deg.
+    pub longitude: f64,
+    /// Height above the WGS84 ellipsoid, m.
+    pub altitude: f64,
+    /// Row-major 3x3 covariance (east, north, up), m^2.
+    pub position_covariance: [f64; 9],
+    /// 0 unknown, 1 approximated, 2 diagonal known, 3 known.
+    pub position_covariance_type: u8,
+}
+
+/// `foxglove.CubePrimitive` (in [`SceneEntity::cubes`]).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CubePrimitive {
+    pub pose: Pose,
+    pub size: Vector3,
+    pub color: Color,
+}
+
 macro_rules! time_schema {
     ($desc:literal) => {
         concat!(
@@ -338,6 +363,16 @@ pub const FRAME_TRANSFORM: SchemaDef = SchemaDef {
     ),
 };
 
+/// `foxglove.LocationFix`.
+pub const LOCATION_FIX: SchemaDef = SchemaDef {
+    name: "foxglove.LocationFix",
+    json_schema: concat!(
+        r#"{"title":"foxglove.LocationFix","description":"A navigation satellite fix for any Global Navigation Satellite System","type":"object","properties":{"timestamp":"#,
+        time_schema!("Timestamp of the message"),
+        r#","frame_id":{"type":"string"},"latitude":{"type":"number","description":"Latitude in degrees"},"longitude":{"type":"number","description":"Longitude in degrees"},"altitude":{"type":"number","description":"Altitude in meters"},"position_covariance":{"type":"array","items":{"type":"number"},"minItems":9,"maxItems":9},"position_covariance_type":{"title":"foxglove.PositionCovarianceType","oneOf":[{"title":"UNKNOWN","const":0},{"title":"APPROXIMATED","const":1},{"title":"DIAGONAL_KNOWN","const":2},{"title":"KNOWN","const":3}]}}}"#
+    ),
+};
+
 /// `foxglove.Log`.
 pub const LOG: SchemaDef = SchemaDef {
     name: "foxglove.Log",
@@ -383,7 +418,7 @@ mod tests {
 
     #[test]
     fn schemas_are_valid_json_objects() {
-        for def in [FRAME_TRANSFORM, LOG, SCENE_UPDATE] {
+        for def in [FRAME_TRANSFORM, LOG, SCENE_UPDATE, LOCATION_FIX] {
             let v: serde_json::Value = serde_json::from_str(def.json_schema)
                 .unwrap_or_else(|e| panic!("{}: {e}", def.name));
             assert_eq!(v["type"], "object", "{}", def.name);

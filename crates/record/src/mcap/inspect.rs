@@ -60,6 +60,12 @@ impl Summary {
         self.channels.iter().find(|c| c.topic == topic)
     }
 
+    /// The record's clock epoch (ns since the Unix epoch) from its [`super::TIME_METADATA`]
+    /// record; 0 without one.
+    pub fn epoch_ns(&self) -> u64 {
+        epoch_of(self.metadata.iter().map(|(n, e)| (n.as_str(), e)))
+    }
+
     /// Duration between first and last message, seconds.
     pub fn duration_s(&self) -> f64 {
         match (self.start_ns, self.end_ns) {
@@ -81,12 +87,20 @@ impl std::fmt::Display for Summary {
         };
         writeln!(f, "state: {state}")?;
         writeln!(f, "messages: {}", self.message_count)?;
+        let epoch = self.epoch_ns();
+        if epoch > 0 {
+            writeln!(
+                f,
+                "release time: {} (times below are since release)",
+                crate::rundir::rfc3339_utc(epoch / 1_000_000_000)
+            )?;
+        }
         match (self.start_ns, self.end_ns) {
             (Some(a), Some(b)) => writeln!(
                 f,
                 "time: {:.6} s .. {:.6} s ({:.6} s)",
-                a as f64 * 1e-9,
-                b as f64 * 1e-9,
+                a.saturating_sub(epoch) as f64 * 1e-9,
+                b.saturating_sub(epoch) as f64 * 1e-9,
                 self.duration_s()
             )?,
             _ => writeln!(f, "time: no messages")?,
@@ -405,7 +419,16 @@ fn flatten(prefix: &str, v: &Json, out: &mut Vec<(String, String)>) {
     }
 }
 
-/// Writes the messages of `topic` as CSV to `out`: a `log_time_s` column, then one column per
+/// The epoch of the first [`super::TIME_METADATA`] record among `records` (0: none).
+fn epoch_of<'a>(mut records: impl Iterator<Item = (&'a str, &'a BTreeMap<String, String>)>) -> u64 {
+    records
+        .find(|(n, _)| *n == super::TIME_METADATA)
+        .and_then(|(_, e)| e.get("epoch_ns")?.parse().ok())
+        .unwrap_or(0)
+}
+
+/// Writes the messages of `topic` as CSV to `out`: a `log_time_s` column (seconds since the
+/// record's epoch, i.e. since release, when it has one), then one column per
 /// flattened JSON field. The header comes from the first message; a later message's field
 /// missing from it is left empty and fields not in the header are dropped. Returns the number
 /// of rows written. An unknown topic is [`Error::UnknownTopic`], listing the topics present.
@@ -439,8 +462,12 @@ pub fn export_topic_csv_lenient(
     let mut header: Option<Vec<String>> = None;
     let mut rows = 0u64;
     let mut row: Vec<(String, String)> = Vec::new();
+    let mut epoch = 0u64;
     let (_, truncated) = walk(path, &bytes, |record| {
         match record {
+            Record::Metadata(m) if m.name == super::TIME_METADATA => {
+                epoch = epoch_of(std::iter::once((m.name.as_str(), &m.metadata)));
+            }
             Record::Channel(ch) => {
                 if ch.topic == topic && !wanted.contains(&ch.id) {
                     wanted.push(ch.id);
@@ -462,7 +489,7 @@ pub fn export_topic_csv_lenient(
                 if rows == 0 {
                     crate::csv::write_record(&mut out, cols.iter().map(String::as_str))?;
                 }
-                let time = crate::csv::format_f64(mh.log_time as f64 * 1e-9);
+                let time = crate::csv::format_f64(mh.log_time.saturating_sub(epoch) as f64 * 1e-9);
                 let lookup: BTreeMap<&str, &str> =
                     row.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
                 let cells = std::iter::once(time.as_str()).chain(

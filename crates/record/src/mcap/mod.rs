@@ -39,6 +39,8 @@ pub const MESSAGE_ENCODING: &str = "json";
 pub const SCHEMA_ENCODING: &str = "jsonschema";
 /// MCAP metadata record name under which the resolved config is stored (key [`CONFIG_KEY`]).
 pub const CONFIG_METADATA: &str = "config";
+/// Metadata record of the record's clock ([`McapRecorder::set_epoch`]).
+pub const TIME_METADATA: &str = "paradyn.time";
 /// Key of the TOML text in the [`CONFIG_METADATA`] record.
 pub const CONFIG_KEY: &str = "toml";
 
@@ -77,6 +79,8 @@ pub struct McapRecorder {
     topics: HashMap<String, u16>,
     /// Messages written so far.
     messages: u64,
+    /// Added to every log time ([`Self::set_epoch`]), ns since the Unix epoch.
+    epoch_ns: u64,
 }
 
 impl std::fmt::Debug for McapRecorder {
@@ -113,6 +117,7 @@ impl McapRecorder {
             buf: Vec::with_capacity(4096),
             topics: HashMap::new(),
             messages: 0,
+            epoch_ns: 0,
         })
     }
 
@@ -197,13 +202,43 @@ impl McapRecorder {
         res
     }
 
-    /// Writes an already serialised JSON message.
+    /// Put the record on a real clock: every later log time (simulated time since release)
+    /// is written `epoch_s` seconds after the Unix epoch, so Foxglove shows the release time
+    /// instead of 1970. Writes the metadata record [`TIME_METADATA`] (`epoch_ns`,
+    /// `release_time_utc`), which the CSV export reads to give times since release again.
+    /// Call it before the first message.
+    pub fn set_epoch(&mut self, epoch_s: u64) -> Result<()> {
+        self.epoch_ns = epoch_s.saturating_mul(1_000_000_000);
+        let mut entries = BTreeMap::new();
+        entries.insert("epoch_ns".to_string(), self.epoch_ns.to_string());
+        entries.insert(
+            "release_time_utc".to_string(),
+            crate::rundir::rfc3339_utc(epoch_s),
+        );
+        self.metadata(TIME_METADATA, entries)
+    }
+
+    /// The epoch of the record's clock, ns since the Unix epoch (0 unless set).
+    pub fn epoch_ns(&self) -> u64 {
+        self.epoch_ns
+    }
+
+    /// A Foxglove timestamp on the record's clock for simulated time `t_s`.
+    pub fn stamp(&self, t_s: f64) -> foxglove::Time {
+        foxglove::Time::from_ns(self.epoch_ns + ns_from_secs(t_s))
+    }
+
+    /// Writes an already serialised JSON message at `log_time_ns` after the epoch.
     pub fn write_json_bytes(
         &mut self,
         channel: ChannelId,
         log_time_ns: u64,
         json: &[u8],
     ) -> Result<()> {
+        self.write_raw(channel, self.epoch_ns + log_time_ns, json)
+    }
+
+    fn write_raw(&mut self, channel: ChannelId, log_time_ns: u64, json: &[u8]) -> Result<()> {
         let seq = self.sequence.entry(channel.0).or_insert(0);
         let header = MessageHeader {
             channel_id: channel.0,
@@ -236,7 +271,8 @@ impl McapRecorder {
                     from.display()
                 )));
             };
-            self.write_json_bytes(ChannelId(id), log_time_ns, data)
+            // The stored log times are already on the record's clock.
+            self.write_raw(ChannelId(id), log_time_ns, data)
         })
     }
 

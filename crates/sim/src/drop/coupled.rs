@@ -363,8 +363,9 @@ pub(super) fn run_fsi_drop(
         Some(_) => Some(ResumedRecord::move_aside(ctx)?),
         None => None,
     };
-    let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
-    let ch = FlightChannels::open(&mut rec, &loaded.resolved_toml)?;
+    let mut rec = super::create_flight_record(ctx, &loaded.config.output, moved.as_ref())?;
+    let geometry = crate::scene::SceneGeometry::of(&loaded.config, &inputs);
+    let ch = FlightChannels::open(&mut rec, &loaded.resolved_toml, geometry)?;
     let name = match fidelity {
         Fidelity::Hybrid => "hybrid",
         _ => "fsi",
@@ -691,7 +692,7 @@ pub(super) fn run_fsi_drop(
         }
         same
     });
-    write_flight_tables(ctx, &rows, cfg.output.plots)?;
+    write_flight_tables(ctx, &rows, &cfg.output)?;
     ctx.write_json("summary.json", &summary)?;
     // The latest checkpoint stays for a stopped or diverged run.
     let stopped = matches!(
