@@ -246,7 +246,15 @@ fn run_scenario<S: Scenario>(command: &str, c: &Common) -> u8 {
         );
         return 1;
     }
-    execute::<S>(prepared, &loaded, &out_dir, c.quiet, c.stop_after, None)
+    execute::<S>(
+        command,
+        prepared,
+        &loaded,
+        &out_dir,
+        c.quiet,
+        c.stop_after,
+        None,
+    )
 }
 
 /// `paradyn resume DIR`: lock the run directory, read and check its checkpoint against its
@@ -282,7 +290,7 @@ fn resume(dir: &Path, quiet: bool, threads: Option<usize>, stop_after: Option<f6
         return code;
     }
     match env.command.as_str() {
-        "drop" => resume_as::<paradyn_sim::drop::DropScenario>(dir, env, quiet, stop_after),
+        "drop" => resume_as::<paradyn_sim::drop::DropScenario>("drop", dir, env, quiet, stop_after),
         other => {
             eprintln!("error: a checkpoint of `{other}`, which does not resume");
             2
@@ -291,6 +299,7 @@ fn resume(dir: &Path, quiet: bool, threads: Option<usize>, stop_after: Option<f6
 }
 
 fn resume_as<S: Scenario>(
+    command: &str,
     dir: &Path,
     env: paradyn_sim::checkpoint::Envelope,
     quiet: bool,
@@ -305,6 +314,7 @@ fn resume_as<S: Scenario>(
         Err(code) => return code,
     };
     execute::<S>(
+        command,
         prepared,
         &loaded,
         dir,
@@ -317,6 +327,7 @@ fn resume_as<S: Scenario>(
 /// Run a prepared scenario into `out_dir` (created and locked) with the SIGINT / SIGTERM /
 /// SIGHUP flag and a progress bar, print its summary and map the outcome to the exit code.
 fn execute<S: Scenario>(
+    command: &str,
     prepared: S::Prepared,
     loaded: &paradyn_sim::Loaded<S::Config>,
     out_dir: &Path,
@@ -343,7 +354,10 @@ fn execute<S: Scenario>(
         stop_after_s,
         resume,
     };
-    let result = S::run(prepared, loaded, &ctx);
+    let result = S::run(prepared, loaded, &ctx).and_then(|summary| {
+        paradyn_sim::api::write_report(out_dir, command, &summary, &loaded.resolved_toml)?;
+        Ok(summary)
+    });
     progress.finish();
     match result {
         Ok(summary) => {

@@ -1224,3 +1224,77 @@ fn a_drop_record_carries_the_scene_frames_and_a_real_clock() {
         "output.release_time_utc",
     );
 }
+
+/// The headless browser of this machine, if any.
+fn chromium() -> Option<&'static str> {
+    ["chromium", "chromium-browser", "google-chrome"]
+        .into_iter()
+        .find(|b| {
+            Command::new(b)
+                .arg("--version")
+                .output()
+                .is_ok_and(|o| o.status.success())
+        })
+}
+
+/// `report.html` opens in a real browser: headless Chromium renders it, decodes every plot
+/// and reports no script or resource error (the page's own counters, read from the rendered
+/// DOM). `.ci/run` installs Chromium and sets `PARADYN_REQUIRE_CHROMIUM`, so there the test
+/// cannot be skipped.
+#[test]
+fn the_report_renders_in_headless_chromium() {
+    let d = tmp("report").join("run");
+    let o = drop_with(&d, &["flight.initial.altitude_m=120"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = d.join("report.html");
+    let text = std::fs::read_to_string(&report).unwrap();
+    let opt = roxmltree::ParsingOptions {
+        allow_dtd: true,
+        ..Default::default()
+    };
+    let doc = roxmltree::Document::parse_with_options(&text, opt).unwrap();
+    let imgs = doc.descendants().filter(|n| n.has_tag_name("img")).count();
+    assert_eq!(imgs, 6, "the drop's six plots");
+    assert!(text.contains("landing_time_s") && text.contains("[flight"));
+    let Some(browser) = chromium() else {
+        assert!(
+            std::env::var_os("PARADYN_REQUIRE_CHROMIUM").is_none(),
+            "PARADYN_REQUIRE_CHROMIUM is set but no Chromium was found"
+        );
+        eprintln!("skipped the browser check: no chromium on this machine");
+        return;
+    };
+    let profile = d.parent().unwrap().join("chromium-profile");
+    let o = Command::new("timeout")
+        .arg("120")
+        .arg(browser)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--virtual-time-budget=10000",
+            &format!("--user-data-dir={}", profile.display()),
+            "--dump-dom",
+        ])
+        .arg(format!("file://{}", report.display()))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let dom = String::from_utf8_lossy(&o.stdout);
+    let body = dom
+        .split("<body")
+        .nth(1)
+        .and_then(|b| b.split('>').next())
+        .unwrap_or_else(|| panic!("no <body> in the rendered DOM: {dom:.300}"));
+    for (attr, want) in [
+        ("data-plots-loaded", "6"),
+        ("data-plots-failed", "0"),
+        ("data-errors", "0"),
+    ] {
+        assert!(
+            body.contains(&format!("{attr}=\"{want}\"")),
+            "{attr} should be {want}: <body{body}>"
+        );
+    }
+    assert!(dom.contains("landing_time_s"));
+}

@@ -11,6 +11,7 @@
 //! - [`vtk`]: VTK XML ImageData / UnstructuredGrid files and `.pvd` time series;
 //! - [`checkpoint`]: bincode checkpoints with a magic header and a format version;
 //! - [`kml`]: KML for Google Earth from a GeoJSON FeatureCollection;
+//! - [`report`]: the one-page HTML report of a run;
 //! - [`rundir`]: the run output directory, atomic JSON/text writes, UTC timestamps.
 
 pub mod checkpoint;
@@ -19,6 +20,7 @@ mod error;
 pub mod kml;
 pub mod mcap;
 pub mod plot;
+pub mod report;
 pub mod rundir;
 pub mod vtk;
 

@@ -36,14 +36,16 @@ pub fn run_command(
 ) -> Result<serde_json::Value, SimError> {
     use crate::{coeffs_cmd, drop, fluid_cmd, inflate_cmd, mesh_cmd, planning_cmd, stability_cmd};
     match command {
-        "drop" => run_as::<drop::DropScenario>(src, out_dir, interrupt),
-        "inflate" => run_as::<inflate_cmd::InflateScenario>(src, out_dir, interrupt),
-        "coeffs" => run_as::<coeffs_cmd::CoeffsScenario>(src, out_dir, interrupt),
-        "fluid" => run_as::<fluid_cmd::FluidScenario>(src, out_dir, interrupt),
-        "mesh" => run_as::<mesh_cmd::MeshScenario>(src, out_dir, interrupt),
-        "stability" => run_as::<stability_cmd::StabilityScenario>(src, out_dir, interrupt),
-        "carp" => run_as::<planning_cmd::CarpScenario>(src, out_dir, interrupt),
-        "dispersion" => run_as::<planning_cmd::DispersionScenario>(src, out_dir, interrupt),
+        "drop" => run_as::<drop::DropScenario>(command, src, out_dir, interrupt),
+        "inflate" => run_as::<inflate_cmd::InflateScenario>(command, src, out_dir, interrupt),
+        "coeffs" => run_as::<coeffs_cmd::CoeffsScenario>(command, src, out_dir, interrupt),
+        "fluid" => run_as::<fluid_cmd::FluidScenario>(command, src, out_dir, interrupt),
+        "mesh" => run_as::<mesh_cmd::MeshScenario>(command, src, out_dir, interrupt),
+        "stability" => run_as::<stability_cmd::StabilityScenario>(command, src, out_dir, interrupt),
+        "carp" => run_as::<planning_cmd::CarpScenario>(command, src, out_dir, interrupt),
+        "dispersion" => {
+            run_as::<planning_cmd::DispersionScenario>(command, src, out_dir, interrupt)
+        }
         other => Err(InputError::new(
             "command",
             format!("unknown command `{other}`; known: {}", COMMANDS.join(", ")),
@@ -53,6 +55,7 @@ pub fn run_command(
 }
 
 fn run_as<S: Scenario>(
+    command: &str,
     src: &ConfigSource,
     out_dir: &Path,
     interrupt: Arc<AtomicBool>,
@@ -80,7 +83,31 @@ fn run_as<S: Scenario>(
         interrupt,
         ..RunContext::quiet(out_dir)
     };
-    S::run(prepared, &loaded, &ctx)
+    let summary = S::run(prepared, &loaded, &ctx)?;
+    write_report(out_dir, command, &summary, &loaded.resolved_toml)?;
+    Ok(summary)
+}
+
+/// Write `report.html` of a finished run of `command` in `out_dir`
+/// ([`paradyn_record::report`]).
+pub fn write_report(
+    out_dir: &Path,
+    command: &str,
+    summary: &serde_json::Value,
+    config_toml: &str,
+) -> Result<(), SimError> {
+    let name = out_dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    paradyn_record::report::write(
+        out_dir,
+        &format!("paradyn {command}: {name}"),
+        command,
+        summary,
+        config_toml,
+    )
+    .map_err(|e| SimError::Output(e.to_string()))
 }
 
 #[cfg(test)]
