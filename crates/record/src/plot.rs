@@ -82,6 +82,26 @@ pub fn auto_range(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// A tick label on an axis spanning `span`: one decimal more than ticks about a tenth of the
+/// span apart need (steps of 0.25 stay distinct), trailing zeros dropped, and no "-0" (a
+/// tick at round-off below zero reads "0").
+pub fn tick_label(v: f64, span: f64) -> String {
+    let decimals = if span.is_finite() && span > 0.0 {
+        (-(span / 10.0).log10()).ceil().clamp(0.0, 9.0) as usize + 1
+    } else {
+        2
+    };
+    let mut s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s = s.trim_end_matches('0').trim_end_matches('.').to_string();
+    }
+    if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
+        s[1..].to_string()
+    } else {
+        s
+    }
+}
+
 /// Splits points into runs of finite points (a line is broken at NaN/inf).
 fn finite_runs(points: &[(f64, f64)]) -> impl Iterator<Item = &[(f64, f64)]> {
     points
@@ -107,6 +127,9 @@ pub struct LinePlot<'a> {
     /// Fixed ranges instead of automatic ones.
     pub x_range: Option<(f64, f64)>,
     pub y_range: Option<(f64, f64)>,
+    /// Half-widths of vertical uncertainty bars, one slice per series (index-aligned with
+    /// its points; empty: none); the points of a series with bars are also marked.
+    pub y_errors: &'a [&'a [f64]],
 }
 
 impl Default for LinePlot<'_> {
@@ -119,6 +142,7 @@ impl Default for LinePlot<'_> {
             size: DEFAULT_SIZE,
             x_range: None,
             y_range: None,
+            y_errors: &[],
         }
     }
 }
@@ -161,12 +185,29 @@ fn draw_line_plot<DB: DrawingBackend>(
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     let all = || plot.series.iter().flat_map(|s| s.points.iter());
+    let err = |i: usize, k: usize| {
+        plot.y_errors
+            .get(i)
+            .and_then(|e| e.get(k))
+            .copied()
+            .filter(|e| e.is_finite())
+            .unwrap_or(0.0)
+    };
+    // The bars' ends count in the range.
+    let bar_ends = || {
+        plot.series.iter().enumerate().flat_map(move |(i, s)| {
+            s.points
+                .iter()
+                .enumerate()
+                .flat_map(move |(k, p)| [p.1 - err(i, k), p.1 + err(i, k)])
+        })
+    };
     let (x0, x1) = plot
         .x_range
         .unwrap_or_else(|| auto_range(all().map(|p| p.0)));
     let (y0, y1) = plot
         .y_range
-        .unwrap_or_else(|| auto_range(all().map(|p| p.1)));
+        .unwrap_or_else(|| auto_range(all().map(|p| p.1).chain(bar_ends())));
     let mut chart = ChartBuilder::on(root)
         .caption(plot.title, (FONT, 26))
         .margin(16)
@@ -177,6 +218,8 @@ fn draw_line_plot<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(plot.x_label)
         .y_desc(plot.y_label)
+        .x_label_formatter(&|v| tick_label(*v, x1 - x0))
+        .y_label_formatter(&|v| tick_label(*v, y1 - y0))
         .label_style((FONT, 16))
         .axis_desc_style((FONT, 18))
         .light_line_style(RGBColor(235, 235, 235))
@@ -184,6 +227,18 @@ fn draw_line_plot<DB: DrawingBackend>(
     for (i, s) in plot.series.iter().enumerate() {
         let c = color(i);
         let style = ShapeStyle::from(&c).stroke_width(2);
+        if plot.y_errors.get(i).is_some_and(|e| !e.is_empty()) {
+            let finite = s
+                .points
+                .iter()
+                .enumerate()
+                .filter(|(_, p)| p.0.is_finite() && p.1.is_finite());
+            chart.draw_series(finite.clone().map(|(k, &(x, y))| {
+                let e = err(i, k);
+                ErrorBar::new_vertical(x, y - e, y, y + e, style.filled(), 10)
+            }))?;
+            chart.draw_series(finite.map(|(_, &p)| Circle::new(p, 4, style.filled())))?;
+        }
         let mut labelled = false;
         for run in finite_runs(s.points) {
             let drawn = chart.draw_series(LineSeries::new(run.iter().copied(), style))?;
@@ -315,6 +370,8 @@ fn draw_scatter_plot<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(plot.x_label)
         .y_desc(plot.y_label)
+        .x_label_formatter(&|v| tick_label(*v, x1 - x0))
+        .y_label_formatter(&|v| tick_label(*v, y1 - y0))
         .label_style((FONT, 16))
         .axis_desc_style((FONT, 18))
         .light_line_style(RGBColor(235, 235, 235))
@@ -387,3 +444,139 @@ fn draw_scatter_plot<DB: DrawingBackend>(
 
 #[cfg(test)]
 mod tests;
+
+/// A line plot that owns its data: what a command plots, built apart from the drawing so a
+/// test can check it ([`PlotSpec::ticks`]) without reading a PNG.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlotSpec {
+    /// File name (in the run directory).
+    pub file: String,
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    /// Named series.
+    pub series: Vec<(String, Vec<(f64, f64)>)>,
+}
+
+impl PlotSpec {
+    fn with<R>(&self, f: impl FnOnce(&LinePlot<'_>) -> R) -> R {
+        let series: Vec<Series<'_>> = self
+            .series
+            .iter()
+            .map(|(n, p)| Series { name: n, points: p })
+            .collect();
+        f(&LinePlot {
+            title: &self.title,
+            x_label: &self.x_label,
+            y_label: &self.y_label,
+            series: &series,
+            ..LinePlot::default()
+        })
+    }
+
+    /// Write the PNG into `dir`.
+    pub fn render(&self, dir: &Path) -> Result<()> {
+        self.with(|p| line_plot_with(dir.join(&self.file), p))
+    }
+
+    /// The tick labels the plot draws on its x and y axes, in drawing order (read from the
+    /// drawing itself, through a backend that records text).
+    pub fn ticks(&self) -> (Vec<String>, Vec<String>) {
+        self.with(line_plot_ticks)
+    }
+}
+
+/// Texts drawn, with their anchor positions (pixels).
+type Texts = std::rc::Rc<std::cell::RefCell<Vec<(String, (i32, i32))>>>;
+
+/// A drawing backend that draws nothing and records every text with its anchor position.
+struct TextRecorder {
+    size: (u32, u32),
+    texts: Texts,
+}
+
+impl DrawingBackend for TextRecorder {
+    type ErrorType = std::io::Error;
+
+    fn get_size(&self) -> (u32, u32) {
+        self.size
+    }
+
+    fn ensure_prepared(
+        &mut self,
+    ) -> std::result::Result<(), plotters_backend::DrawingErrorKind<Self::ErrorType>> {
+        Ok(())
+    }
+
+    fn present(
+        &mut self,
+    ) -> std::result::Result<(), plotters_backend::DrawingErrorKind<Self::ErrorType>> {
+        Ok(())
+    }
+
+    fn draw_pixel(
+        &mut self,
+        _: plotters_backend::BackendCoord,
+        _: plotters_backend::BackendColor,
+    ) -> std::result::Result<(), plotters_backend::DrawingErrorKind<Self::ErrorType>> {
+        Ok(())
+    }
+
+    fn draw_text<S: plotters_backend::BackendTextStyle>(
+        &mut self,
+        text: &str,
+        _style: &S,
+        pos: plotters_backend::BackendCoord,
+    ) -> std::result::Result<(), plotters_backend::DrawingErrorKind<Self::ErrorType>> {
+        self.texts.borrow_mut().push((text.to_string(), pos));
+        Ok(())
+    }
+}
+
+/// The numeric labels of a drawing split by axis: the x-axis labels share a row, the
+/// y-axis labels a column (the largest such groups).
+fn axis_ticks(texts: &[(String, (i32, i32))]) -> (Vec<String>, Vec<String>) {
+    let numeric: Vec<&(String, (i32, i32))> = texts
+        .iter()
+        .filter(|(t, _)| t.trim().parse::<f64>().is_ok())
+        .collect();
+    let group = |key: &dyn Fn(&(i32, i32)) -> i32| -> Vec<String> {
+        let mut counts: std::collections::BTreeMap<i32, usize> = Default::default();
+        for (_, p) in &numeric {
+            *counts.entry(key(p)).or_default() += 1;
+        }
+        let best = counts.iter().max_by_key(|(_, n)| **n).map(|(k, _)| *k);
+        numeric
+            .iter()
+            .filter(|(_, p)| Some(key(p)) == best)
+            .map(|(t, _)| t.clone())
+            .collect()
+    };
+    (group(&|p| p.1), group(&|p| p.0))
+}
+
+/// The tick labels of a line plot on its x and y axes.
+pub fn line_plot_ticks(plot: &LinePlot<'_>) -> (Vec<String>, Vec<String>) {
+    ensure_font();
+    let texts = Texts::default();
+    let rec = TextRecorder {
+        size: plot.size,
+        texts: std::rc::Rc::clone(&texts),
+    };
+    let _ = draw_line_plot(&rec.into_drawing_area(), plot);
+    let texts = texts.borrow();
+    axis_ticks(&texts)
+}
+
+/// The tick labels of a scatter plot on its x and y axes.
+pub fn scatter_plot_ticks(plot: &ScatterPlot<'_>) -> (Vec<String>, Vec<String>) {
+    ensure_font();
+    let texts = Texts::default();
+    let rec = TextRecorder {
+        size: plot.size,
+        texts: std::rc::Rc::clone(&texts),
+    };
+    let _ = draw_scatter_plot(&rec.into_drawing_area(), plot);
+    let texts = texts.borrow();
+    axis_ticks(&texts)
+}

@@ -30,7 +30,7 @@ use paradyn_core::error::check::{self, num};
 use paradyn_core::InputError;
 use paradyn_record::csv::CsvWriter;
 use paradyn_record::mcap::foxglove::LogLevel;
-use paradyn_record::plot::{line_plot, Series};
+use paradyn_record::plot::Series;
 use serde::{Deserialize, Serialize};
 
 /// The coupling method `coeffs` uses: the config's, else the embedded interface.
@@ -719,28 +719,40 @@ impl Scenario for CoeffsScenario {
                 results.iter().map(|r| (r.alpha_deg, f(r))).collect()
             };
             let (pcd, pcm) = (p(&|r| r.cd), p(&|r| r.cm));
-            line_plot(
-                ctx.path("cd_alpha.png"),
-                "Canopy drag coefficient (Fig. 11)",
-                "angle of attack [deg]",
-                "C_D",
-                &[Series {
-                    name: "paradyn FSI",
-                    points: &pcd,
-                }],
-            )
-            .map_err(out)?;
-            line_plot(
-                ctx.path("cm_alpha.png"),
-                "Canopy moment coefficient about O (Fig. 11)",
-                "angle of attack [deg]",
-                "C_m",
-                &[Series {
-                    name: "paradyn FSI",
-                    points: &pcm,
-                }],
-            )
-            .map_err(out)?;
+            let ecd: Vec<f64> = results.iter().map(|r| r.cd_uncertainty).collect();
+            let ecm: Vec<f64> = results.iter().map(|r| r.cm_uncertainty).collect();
+            for (file, title, y_label, points, errors) in [
+                (
+                    "cd_alpha.png",
+                    "Canopy drag coefficient (Fig. 11), bars: batch-means uncertainty",
+                    "C_D",
+                    &pcd,
+                    &ecd,
+                ),
+                (
+                    "cm_alpha.png",
+                    "Canopy moment coefficient about O (Fig. 11), bars: batch-means uncertainty",
+                    "C_m",
+                    &pcm,
+                    &ecm,
+                ),
+            ] {
+                paradyn_record::plot::line_plot_with(
+                    ctx.path(file),
+                    &paradyn_record::plot::LinePlot {
+                        title,
+                        x_label: "angle of attack [deg]",
+                        y_label,
+                        series: &[Series {
+                            name: "paradyn FSI",
+                            points,
+                        }],
+                        y_errors: &[errors],
+                        ..Default::default()
+                    },
+                )
+                .map_err(out)?;
+            }
         }
         // Static stability from the slope at the smallest non-negative angle.
         let slope = results

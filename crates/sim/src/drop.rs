@@ -25,7 +25,7 @@ use paradyn_planning::{classify, LandingBounds, LandingCheck, LandingStatus};
 use paradyn_record::csv::TableRow;
 use paradyn_record::mcap::foxglove::{self, Log, LogLevel};
 use paradyn_record::mcap::{ns_from_secs, schema_from_example, ChannelId, McapRecorder};
-use paradyn_record::plot::{line_plot, Series};
+use paradyn_record::plot::PlotSpec;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
@@ -371,54 +371,47 @@ pub fn write_flight_tables(
     if !output.plots || rows.len() < 2 {
         return Ok(());
     }
+    for p in flight_plots(rows) {
+        p.render(&ctx.out_dir).map_err(out)?;
+    }
+    Ok(())
+}
+
+/// The plots of a flight (the paper's Figs. 14-16 and 19-20, and the line force).
+pub fn flight_plots(rows: &[Row]) -> Vec<PlotSpec> {
     let pts = |f: &dyn Fn(&Row) -> f64| rows.iter().map(|r| (r.t_s, f(r))).collect::<Vec<_>>();
-    let alt = pts(&|r| r.z_m);
-    line_plot(
-        ctx.path("altitude.png"),
-        "Altitude of joint O",
-        "time [s]",
-        "altitude [m]",
-        &[Series {
-            name: "altitude",
-            points: &alt,
-        }],
-    )
-    .map_err(out)?;
-    let vz = pts(&|r| -r.vz_mps);
-    line_plot(
-        ctx.path("vertical_velocity.png"),
-        "Vertical velocity of joint O (positive down)",
-        "time [s]",
-        "descent velocity [m/s]",
-        &[Series {
-            name: "descent velocity",
-            points: &vz,
-        }],
-    )
-    .map_err(out)?;
-    let (x, y) = (pts(&|r| r.x_m), pts(&|r| r.y_m));
-    let lat = pts(&|r| r.x_m.hypot(r.y_m));
-    line_plot(
-        ctx.path("lateral_displacement.png"),
-        "Lateral displacement of joint O",
-        "time [s]",
-        "displacement [m]",
-        &[
-            Series {
-                name: "east",
-                points: &x,
-            },
-            Series {
-                name: "north",
-                points: &y,
-            },
-            Series {
-                name: "horizontal distance",
-                points: &lat,
-            },
-        ],
-    )
-    .map_err(out)?;
+    let plot =
+        |file: &str, title: &str, y_label: &str, series: Vec<(&str, Vec<(f64, f64)>)>| PlotSpec {
+            file: file.into(),
+            title: title.into(),
+            x_label: "time [s]".into(),
+            y_label: y_label.into(),
+            series: series.into_iter().map(|(n, p)| (n.into(), p)).collect(),
+        };
+    let mut plots = vec![
+        plot(
+            "altitude.png",
+            "Altitude of joint O",
+            "altitude [m]",
+            vec![("altitude", pts(&|r| r.z_m))],
+        ),
+        plot(
+            "vertical_velocity.png",
+            "Vertical velocity of joint O (positive down)",
+            "descent velocity [m/s]",
+            vec![("descent velocity", pts(&|r| -r.vz_mps))],
+        ),
+        plot(
+            "lateral_displacement.png",
+            "Lateral displacement of joint O",
+            "displacement [m]",
+            vec![
+                ("east", pts(&|r| r.x_m)),
+                ("north", pts(&|r| r.y_m)),
+                ("horizontal distance", pts(&|r| r.x_m.hypot(r.y_m))),
+            ],
+        ),
+    ];
     for (body, file, pitch, yaw, roll) in [
         (
             "parachute",
@@ -435,41 +428,20 @@ pub fn write_flight_tables(
             wrapped(pts(&|r| r.payload_roll_deg)),
         ),
     ] {
-        line_plot(
-            ctx.path(file),
+        plots.push(plot(
+            file,
             &format!("Euler angles of the {body} (descent frame, Z-Y-X)"),
-            "time [s]",
             "angle [deg]",
-            &[
-                Series {
-                    name: "pitch",
-                    points: &pitch,
-                },
-                Series {
-                    name: "yaw",
-                    points: &yaw,
-                },
-                Series {
-                    name: "roll",
-                    points: &roll,
-                },
-            ],
-        )
-        .map_err(out)?;
+            vec![("pitch", pitch), ("yaw", yaw), ("roll", roll)],
+        ));
     }
-    let lf = pts(&|r| r.line_force_n);
-    line_plot(
-        ctx.path("line_force.png"),
+    plots.push(plot(
+        "line_force.png",
         "Suspension line force (total)",
-        "time [s]",
         "force [N]",
-        &[Series {
-            name: "line force",
-            points: &lf,
-        }],
-    )
-    .map_err(out)?;
-    Ok(())
+        vec![("line force", pts(&|r| r.line_force_n))],
+    ));
+    plots
 }
 
 /// The summary of a flight outcome (keys documented in docs/outputs.md).
@@ -1044,6 +1016,38 @@ use coupled::run_fsi_drop;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every plot of a still-air drop has at least three distinct tick labels on each axis
+    /// (issue 15: the parachute's Euler angles and the lateral displacement, round-off about
+    /// zero, had every tick reading "0.0" / "-0.0"; the payload's spin ran outside the axes).
+    #[test]
+    fn the_plots_of_a_symmetric_drop_are_not_degenerate() {
+        let (model, mut flight) = paradyn_flight::default_model();
+        flight.initial.altitude_m = 200.0;
+        let mut rows = Vec::new();
+        paradyn_flight::simulate(&model, &flight, |s| {
+            rows.push(row_of(s));
+            paradyn_flight::Control::Continue
+        });
+        let lateral = rows.iter().map(|r| r.x_m.abs()).fold(0.0, f64::max);
+        assert!(lateral < 1e-6, "a symmetric drop: {lateral}");
+        let plots = flight_plots(&rows);
+        assert_eq!(plots.len(), 6);
+        for p in &plots {
+            let (x, y) = p.ticks();
+            for (axis, t) in [("x", &x), ("y", &y)] {
+                let distinct: std::collections::BTreeSet<&String> = t.iter().collect();
+                assert!(
+                    t.len() >= 3 && distinct.len() == t.len(),
+                    "{}: {axis} ticks {t:?}",
+                    p.file
+                );
+                assert!(t
+                    .iter()
+                    .all(|l| !l.starts_with("-0") || l.parse::<f64>() != Ok(0.0)));
+            }
+        }
+    }
 
     /// Regression: `trajectory.csv` came out with its columns sorted by name (through a
     /// `serde_json::Map`), `t_s` at column 22; they follow the row's fields, as

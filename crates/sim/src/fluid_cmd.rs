@@ -7,6 +7,7 @@ use paradyn_core::InputError;
 use paradyn_fluid::{cell_fields, lineout, Flow, Fluid, Params, Problem, ProblemConfig, Setup};
 use paradyn_record::mcap::foxglove::{self, Log, LogLevel, Time};
 use paradyn_record::mcap::{ns_from_secs, schema_from_example, McapRecorder};
+use paradyn_record::plot::Series;
 use paradyn_record::vtk::{
     write_vti, write_vtr, DataArray, Encoding, ImageGrid, PvdSeries, RectilinearGrid,
 };
@@ -60,6 +61,9 @@ pub struct FluidOutput {
     pub vtk_snapshots: usize,
     /// Record diagnostics to MCAP every n steps. Default 1.
     pub mcap_every_steps: usize,
+    /// Plots: a Riemann problem's lineout against the exact solution
+    /// (`lineout_{rho,u,p}.png`, not with `grid_velocity_mps`). Default true.
+    pub plots: bool,
 }
 
 impl Default for FluidOutput {
@@ -67,6 +71,7 @@ impl Default for FluidOutput {
         Self {
             vtk_snapshots: 5,
             mcap_every_steps: 1,
+            plots: true,
         }
     }
 }
@@ -272,6 +277,11 @@ impl Scenario for FluidScenario {
             .collect();
         paradyn_record::csv::write_table(ctx.path("lineout.csv"), &["x", "rho", "u", "p"], &rows)
             .map_err(out)?;
+        if let Problem::Riemann(rp) = &cfg.problem {
+            if cfg.output.plots && rp.grid_velocity_mps == 0.0 && fluid.state().t_s > 0.0 {
+                riemann_plots(ctx, rp, cfg.fluid.gamma, fluid.state().t_s, &rows)?;
+            }
+        }
         let t = fluid.state().t_s;
         let msg = if report.diverged {
             format!(
@@ -334,6 +344,56 @@ impl Scenario for FluidScenario {
             s["energy_drift_rel"].as_f64().unwrap_or(f64::NAN),
         )
     }
+}
+
+/// `lineout_rho.png`, `lineout_u.png`, `lineout_p.png`: the lineout of a Riemann run at
+/// time `t` (cell values) against the exact solution (Toro's, sampled finely).
+fn riemann_plots(
+    ctx: &RunContext,
+    rp: &paradyn_fluid::problems::RiemannProblem,
+    gamma: f64,
+    t: f64,
+    rows: &[Vec<f64>],
+) -> Result<(), SimError> {
+    let exact = paradyn_fluid::problems::ExactRiemann::new(gamma, rp.left, rp.right);
+    // Lineout x is measured from the domain centre; the diaphragm sits at x0 from the end.
+    let x0 = rp.x0_m - 0.5 * rp.length_m;
+    let half = 0.5 * rp.length_m;
+    let fine: Vec<f64> = (0..=2000)
+        .map(|k| -half + rp.length_m * k as f64 / 2000.0)
+        .collect();
+    for (k, name, label) in [
+        (1, "rho", "density [kg/m^3]"),
+        (2, "u", "velocity [m/s]"),
+        (3, "p", "pressure [Pa]"),
+    ] {
+        let computed: Vec<(f64, f64)> = rows.iter().map(|r| (r[0], r[k])).collect();
+        let ex: Vec<(f64, f64)> = fine
+            .iter()
+            .map(|&x| {
+                let (r, u, p) = exact.sample((x - x0) / t);
+                (x, [r, u, p][k - 1])
+            })
+            .collect();
+        paradyn_record::plot::line_plot(
+            ctx.path(&format!("lineout_{name}.png")),
+            &format!("Riemann problem at t = {t:.4} s: {name}"),
+            "x from the domain centre [m]",
+            label,
+            &[
+                Series {
+                    name: "paradyn (cell values)",
+                    points: &computed,
+                },
+                Series {
+                    name: "exact",
+                    points: &ex,
+                },
+            ],
+        )
+        .map_err(|e| SimError::Output(e.to_string()))?;
+    }
+    Ok(())
 }
 
 fn problem_kind(p: &Problem) -> &'static str {

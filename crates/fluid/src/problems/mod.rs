@@ -4,6 +4,9 @@
 //! A config file for `paradyn fluid --config FILE` has exactly the sections `[fluid]`
 //! ([`Params`]) and `[problem]` ([`Problem`]); see [`ProblemConfig`].
 
+mod exact;
+pub use exact::ExactRiemann;
+
 use crate::grid::Grid;
 use crate::hydro::{Fluid, StepReport};
 use crate::params::{Boundaries, Boundary, Cells, Params};

@@ -284,3 +284,57 @@ fn sample_plots_for_review() {
     )
     .unwrap();
 }
+
+/// A zero-uncertainty dispersion: every landing at one point, CEP circles of radius 0. The
+/// axes still get distinct tick labels (a sensible minimum span), with no "-0".
+#[test]
+fn a_degenerate_scatter_gets_distinct_ticks() {
+    let pts = [(12.5, -3.25); 16];
+    let series = [Series {
+        name: "landing points",
+        points: &pts,
+    }];
+    let cep = [Ellipse {
+        label: "CEP50 0 m",
+        center: (12.5, -3.25),
+        semi_axes: (0.0, 0.0),
+        angle_rad: 0.0,
+    }];
+    let (x, y) = scatter_plot_ticks(&ScatterPlot {
+        points: &series,
+        ellipses: &cep,
+        target: Some((12.5, -3.25)),
+        ..ScatterPlot::default()
+    });
+    for t in [&x, &y] {
+        let distinct: std::collections::BTreeSet<&String> = t.iter().collect();
+        assert!(t.len() >= 3 && distinct.len() == t.len(), "{x:?} {y:?}");
+    }
+}
+
+/// Error bars widen the range to their ends, and the tick reader sees both axes.
+#[test]
+fn error_bars_count_in_the_range() {
+    let pts = [(0.0, 1.0), (10.0, 1.0), (20.0, 1.0)];
+    let errs: [&[f64]; 1] = [&[0.5, 0.5, 0.5]];
+    let plot = LinePlot {
+        series: &[Series {
+            name: "cd",
+            points: &pts,
+        }],
+        y_errors: &errs,
+        ..LinePlot::default()
+    };
+    let (_, y) = line_plot_ticks(&plot);
+    let v: Vec<f64> = y.iter().map(|s| s.parse().unwrap()).collect();
+    let (lo, hi) = (v[0].min(v[v.len() - 1]), v[0].max(v[v.len() - 1]));
+    assert!(lo <= 0.5 && hi >= 1.5, "{y:?}");
+    let path = std::env::temp_dir().join(format!("paradyn-errbar-{}.png", std::process::id()));
+    line_plot_with(&path, &plot).unwrap();
+    assert!(std::fs::metadata(&path).unwrap().len() > 1000);
+    let _ = std::fs::remove_file(&path);
+    assert_eq!(tick_label(-1e-17, 2.0), "0");
+    assert_eq!(tick_label(0.5, 1.0), "0.5");
+    assert_eq!(tick_label(150.0, 300.0), "150");
+    assert_eq!(tick_label(0.25, 1.0), "0.25");
+}
