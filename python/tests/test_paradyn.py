@@ -186,8 +186,11 @@ def test_the_gil_is_released_during_a_run(tmp_path):
 def test_ctrl_c_stops_the_run_and_finalises_its_outputs(tmp_path):
     # A real SIGINT, as Ctrl-C sends it, to a Python process in the middle of a long run.
     out = tmp_path / "interrupted"
+    # Python installs its Ctrl-C handler only where SIGINT is not ignored, and a shell runs
+    # background jobs (CI under nohup, say) with SIGINT ignored: put the handler back.
     code = (
-        "import paradyn, sys\n"
+        "import paradyn, signal, sys\n"
+        "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
         "try:\n"
         f"    paradyn.dispersion(out={str(out)!r}, set={{'dispersion.runs': 200000,\n"
         "        'flight.initial.altitude_m': 300, 'output.plots': False})\n"

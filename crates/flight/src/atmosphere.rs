@@ -62,6 +62,20 @@ pub struct AtmosphereState {
     pub viscosity_pa_s: f64,
 }
 
+impl AtmosphereState {
+    /// The state of air at temperature `t_k`, pressure `p_pa` and density `rho` (the speed
+    /// of sound and Sutherland's viscosity of dry air at `t_k`).
+    pub fn of_air(t_k: f64, p_pa: f64, rho: f64) -> Self {
+        Self {
+            temperature_k: t_k,
+            pressure_pa: p_pa,
+            density_kg_m3: rho,
+            speed_of_sound_mps: (GAMMA_AIR * R_AIR * t_k).sqrt(),
+            viscosity_pa_s: SUTHERLAND_BETA * t_k.powf(1.5) / (t_k + SUTHERLAND_S_K),
+        }
+    }
+}
+
 /// Geopotential altitude (m) of a geometric altitude `h_m` above mean sea level.
 #[inline]
 pub fn geopotential_altitude(h_m: f64) -> f64 {
@@ -102,13 +116,7 @@ pub fn density(h_m: f64) -> f64 {
 /// Full US76 state at geometric altitude `h_m` above mean sea level.
 pub fn us76(h_m: f64) -> AtmosphereState {
     let (t, p) = temperature_pressure(h_m);
-    AtmosphereState {
-        temperature_k: t,
-        pressure_pa: p,
-        density_kg_m3: p / (R_AIR * t),
-        speed_of_sound_mps: (GAMMA_AIR * R_AIR * t).sqrt(),
-        viscosity_pa_s: SUTHERLAND_BETA * t.powf(1.5) / (t + SUTHERLAND_S_K),
-    }
+    AtmosphereState::of_air(t, p, p / (R_AIR * t))
 }
 
 #[cfg(test)]

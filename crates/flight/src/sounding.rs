@@ -35,9 +35,9 @@
 //! `east = -V sin d`, `north = -V cos d` ([`from_direction`]). The profile is linear in height
 //! between the levels and held beyond them (as [`WindProfile`]).
 
-use crate::atmosphere::{AtmosphereState, SUTHERLAND_BETA, SUTHERLAND_S_K};
+use crate::atmosphere::AtmosphereState;
 use crate::wind::WindProfile;
-use paradyn_core::units::{G0, GAMMA_AIR, KNOT, R_AIR};
+use paradyn_core::units::{G0, KNOT, R_AIR};
 use paradyn_core::InputError;
 use serde::{Deserialize, Serialize};
 
@@ -244,12 +244,7 @@ impl Sounding {
 
     /// Parse the plain CSV format.
     pub fn parse_csv(text: &str, source: &str) -> Result<Self, InputError> {
-        let text = crate::tables::strip_bom(text);
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .map(|(i, l)| (i + 1, l.trim()))
-            .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+        let mut lines = crate::tables::data_lines(text);
         let Some((hl, h)) = lines.next() else {
             return Err(InputError::new(
                 key(source, 1),
@@ -519,13 +514,7 @@ impl SoundingAtmosphere {
     /// air at the temperature).
     pub fn state(&self, h_m: f64) -> AtmosphereState {
         let (t, tv, p) = self.tp(h_m);
-        AtmosphereState {
-            temperature_k: t,
-            pressure_pa: p,
-            density_kg_m3: p / (R_AIR * tv),
-            speed_of_sound_mps: (GAMMA_AIR * R_AIR * t).sqrt(),
-            viscosity_pa_s: SUTHERLAND_BETA * t.powf(1.5) / (t + SUTHERLAND_S_K),
-        }
+        AtmosphereState::of_air(t, p, p / (R_AIR * tv))
     }
 }
 

@@ -129,13 +129,23 @@ fn err(source: &str, line: usize, reason: impl Into<String>) -> InputError {
 /// are of order 1; 1e300 overflowed the loads).
 pub const MAX_COEFFICIENT: f64 = 100.0;
 
-/// Shared CSV parser: header check, numbers, monotonic angles, symmetric extension.
 /// The text without a leading UTF-8 byte-order mark (spreadsheets write one; the TOML reader
 /// strips it too).
 pub fn strip_bom(text: &str) -> &str {
     text.strip_prefix('\u{feff}').unwrap_or(text)
 }
 
+/// The data lines of a CSV text (tables, wind profiles, soundings): 1-based line numbers
+/// with the trimmed lines, blank lines and `#` comments skipped, a byte-order mark dropped.
+pub fn data_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    strip_bom(text)
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'))
+}
+
+/// Shared CSV parser: header check, numbers, monotonic angles, symmetric extension.
 fn parse_table(
     text: &str,
     source: &str,
@@ -143,11 +153,7 @@ fn parse_table(
     parity: &[Parity],
 ) -> Result<CoefficientTable, InputError> {
     let ncol = header.len();
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+    let mut lines = data_lines(text);
     let Some((hline, h)) = lines.next() else {
         return Err(err(source, 1, "empty table: expected a header line"));
     };

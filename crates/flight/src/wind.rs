@@ -490,14 +490,9 @@ impl WindProfile {
 /// Parse a wind profile CSV with header `altitude_m,wind_east_mps,wind_north_mps`. Blank
 /// lines and `#` comments are skipped; errors are keyed `source:line`.
 pub fn parse_wind_profile_csv(text: &str, source: &str) -> Result<WindProfile, InputError> {
-    let text = crate::tables::strip_bom(text);
     const HEADER: [&str; 3] = ["altitude_m", "wind_east_mps", "wind_north_mps"];
     let e = |line: usize, r: String| InputError::new(format!("{source}:{line}"), r);
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+    let mut lines = crate::tables::data_lines(text);
     let Some((hl, h)) = lines.next() else {
         return Err(e(1, "empty wind profile: expected a header line".into()));
     };
