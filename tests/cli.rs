@@ -1298,3 +1298,82 @@ fn the_report_renders_in_headless_chromium() {
     }
     assert!(dom.contains("landing_time_s"));
 }
+
+/// Every plot that `drop`, `dispersion`, `carp`, `stability` and `fluid` write has readable
+/// axes: at least three tick labels on each, all distinct, none "-0" (issue 15: the symmetric
+/// drop's Euler angles and lateral displacement and the default dispersion's landings read
+/// "0.0 / -0.0" on every tick). The labels come from the plots as drawn
+/// (`PARADYN_PLOT_AUDIT`, paradyn_record::plot). `coeffs` is covered by tests/fsi.rs's runs
+/// only through its PNGs, not here (a coupled run).
+#[test]
+fn every_plot_of_every_command_has_readable_axes() {
+    let base = tmp("plot-audit");
+    let log = base.join("audit.jsonl");
+    let runs: [(&str, &[&str]); 5] = [
+        ("drop", &["--set", "flight.initial.altitude_m=150"]),
+        (
+            "dispersion",
+            &[
+                "--set",
+                "dispersion.runs=12",
+                "--set",
+                "flight.initial.altitude_m=150",
+            ],
+        ),
+        ("carp", &["--set", "carp.release_altitude_m=300"]),
+        ("stability", &[]),
+        ("fluid", &[]),
+    ];
+    for (cmd, extra) in runs {
+        let out = base.join(cmd);
+        let o = bin()
+            .env("PARADYN_PLOT_AUDIT", &log)
+            .args([cmd, "--quiet", "--out", out.to_str().unwrap()])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{cmd}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    let text = std::fs::read_to_string(&log).unwrap();
+    let mut files = Vec::new();
+    for line in text.lines() {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        let file = v["file"].as_str().unwrap().to_string();
+        for axis in ["x", "y"] {
+            let t: Vec<&str> = v[axis]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|s| s.as_str().unwrap())
+                .collect();
+            let distinct: std::collections::BTreeSet<&&str> = t.iter().collect();
+            assert!(
+                t.len() >= 3 && distinct.len() == t.len(),
+                "{file}: {axis} ticks {t:?}"
+            );
+            assert!(
+                t.iter()
+                    .all(|l| !(l.starts_with("-0") && l.parse::<f64>() == Ok(0.0))),
+                "{file}: {axis} ticks {t:?}"
+            );
+        }
+        files.push(file);
+    }
+    for want in [
+        "drop/euler_parachute.png",
+        "drop/lateral_displacement.png",
+        "drop/euler_payload.png",
+        "dispersion/landings.png",
+        "fluid/lineout_rho.png",
+    ] {
+        assert!(
+            files.iter().any(|f| f.ends_with(want)),
+            "{want} not audited: {files:?}"
+        );
+    }
+    assert!(files.len() >= 15, "{} plots audited", files.len());
+}

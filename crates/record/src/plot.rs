@@ -167,13 +167,37 @@ pub fn line_plot(
     )
 }
 
+/// Environment variable naming a file that every plot written appends its tick labels to.
+pub const AUDIT_ENV: &str = "PARADYN_PLOT_AUDIT";
+
+/// With [`AUDIT_ENV`] set to a file, append one JSON line `{"file", "x", "y"}` with the tick
+/// labels of the plot just written (a test checks that every plot of every command has
+/// readable axes). Errors are ignored: the audit never fails a run.
+fn audit(path: &Path, ticks: impl FnOnce() -> (Vec<String>, Vec<String>)) {
+    let Some(log) = std::env::var_os(AUDIT_ENV) else {
+        return;
+    };
+    let (x, y) = ticks();
+    let line = serde_json::json!({"file": path.display().to_string(), "x": x, "y": y});
+    if let Ok(mut f) = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(log)
+    {
+        use std::io::Write as _;
+        let _ = writeln!(f, "{line}");
+    }
+}
+
 /// Writes a PNG line plot with full options.
 pub fn line_plot_with(path: impl AsRef<Path>, plot: &LinePlot<'_>) -> Result<()> {
     let path = path.as_ref();
     ensure_font();
     let root = BitMapBackend::new(path, plot.size).into_drawing_area();
     draw_line_plot(&root, plot).map_err(|e| plot_err(path, e))?;
-    root.present().map_err(|e| plot_err(path, e))
+    root.present().map_err(|e| plot_err(path, e))?;
+    audit(path, || line_plot_ticks(plot));
+    Ok(())
 }
 
 type DrawResult<DB> =
@@ -327,7 +351,9 @@ pub fn scatter_plot(path: impl AsRef<Path>, plot: &ScatterPlot<'_>) -> Result<()
     ensure_font();
     let root = BitMapBackend::new(path, plot.size).into_drawing_area();
     draw_scatter_plot(&root, plot).map_err(|e| plot_err(path, e))?;
-    root.present().map_err(|e| plot_err(path, e))
+    root.present().map_err(|e| plot_err(path, e))?;
+    audit(path, || scatter_plot_ticks(plot));
+    Ok(())
 }
 
 fn draw_scatter_plot<DB: DrawingBackend>(
