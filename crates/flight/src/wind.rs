@@ -383,17 +383,14 @@ fn polar_form(
     }
 }
 
-impl WindParams {
-    /// The constant wind `[east, north, up]`, m/s: `velocity_mps` plus the one given by
-    /// `from_deg` and `speed_mps`.
-    pub fn constant_mps(&self) -> [f64; 3] {
-        let mut v = self.velocity_mps;
-        if let (Some(d), Some(s)) = (self.from_deg, self.speed_mps) {
+/// `[east, north]` plus the wind from `from_deg` at `speed`, when both are given.
+fn plus_polar(v: [f64; 2], from_deg: Option<f64>, speed: Option<f64>) -> [f64; 2] {
+    match (from_deg, speed) {
+        (Some(d), Some(s)) => {
             let [e, n] = crate::sounding::from_direction(d, s);
-            v[0] += e;
-            v[1] += n;
+            [v[0] + e, v[1] + n]
         }
-        v
+        _ => v,
     }
 }
 
@@ -405,6 +402,14 @@ pub fn scale_rotate(v: [f64; 2], k: f64, deg: f64) -> [f64; 2] {
 }
 
 impl WindParams {
+    /// The constant wind `[east, north, up]`, m/s: `velocity_mps` plus the one given by
+    /// `from_deg` and `speed_mps`.
+    pub fn constant_mps(&self) -> [f64; 3] {
+        let v = self.velocity_mps;
+        let [e, n] = plus_polar([v[0], v[1]], self.from_deg, self.speed_mps);
+        [e, n, v[2]]
+    }
+
     /// The mean wind (the constant wind's horizontal part, the shear's reference wind) scaled
     /// by `k` and turned by `deg` ([`scale_rotate`]); gust and turbulence unchanged. The
     /// direction forms are folded into the vectors. With a tabulated profile, apply
@@ -429,13 +434,11 @@ impl ShearParams {
     /// The reference wind `[east, north]`, m/s: `reference_velocity_mps` plus the one given by
     /// `reference_from_deg` and `reference_speed_mps`.
     pub fn reference_mps(&self) -> [f64; 2] {
-        let mut v = self.reference_velocity_mps;
-        if let (Some(d), Some(s)) = (self.reference_from_deg, self.reference_speed_mps) {
-            let [e, n] = crate::sounding::from_direction(d, s);
-            v[0] += e;
-            v[1] += n;
-        }
-        v
+        plus_polar(
+            self.reference_velocity_mps,
+            self.reference_from_deg,
+            self.reference_speed_mps,
+        )
     }
 }
 

@@ -581,28 +581,32 @@ fn axis_ticks(texts: &[(String, (i32, i32))]) -> (Vec<String>, Vec<String>) {
     (group(&|p| p.1), group(&|p| p.0))
 }
 
-/// The tick labels of a line plot on its x and y axes.
-pub fn line_plot_ticks(plot: &LinePlot<'_>) -> (Vec<String>, Vec<String>) {
+/// The axis tick labels of what `draw` draws on a `size` canvas.
+fn recorded_ticks(
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<TextRecorder, Shift>),
+) -> (Vec<String>, Vec<String>) {
     ensure_font();
     let texts = Texts::default();
     let rec = TextRecorder {
-        size: plot.size,
+        size,
         texts: std::rc::Rc::clone(&texts),
     };
-    let _ = draw_line_plot(&rec.into_drawing_area(), plot);
+    draw(&rec.into_drawing_area());
     let texts = texts.borrow();
     axis_ticks(&texts)
 }
 
+/// The tick labels of a line plot on its x and y axes.
+pub fn line_plot_ticks(plot: &LinePlot<'_>) -> (Vec<String>, Vec<String>) {
+    recorded_ticks(plot.size, |root| {
+        let _ = draw_line_plot(root, plot);
+    })
+}
+
 /// The tick labels of a scatter plot on its x and y axes.
 pub fn scatter_plot_ticks(plot: &ScatterPlot<'_>) -> (Vec<String>, Vec<String>) {
-    ensure_font();
-    let texts = Texts::default();
-    let rec = TextRecorder {
-        size: plot.size,
-        texts: std::rc::Rc::clone(&texts),
-    };
-    let _ = draw_scatter_plot(&rec.into_drawing_area(), plot);
-    let texts = texts.borrow();
-    axis_ticks(&texts)
+    recorded_ticks(plot.size, |root| {
+        let _ = draw_scatter_plot(root, plot);
+    })
 }

@@ -242,22 +242,20 @@ pub struct FsiSystem {
 /// atmosphere when the case has one, else US76, at `z_m` plus `flight.ground_elevation_m`.
 pub fn case_ambient(inputs: &FlightInputs, z_m: f64, wind_mps: [f64; 3]) -> Ambient {
     let h = z_m + inputs.flight.ground_elevation_m;
-    match &inputs.atmosphere {
-        Some(a) => {
-            let s = a.state(h);
-            Ambient {
-                rho: s.density_kg_m3,
-                p: s.pressure_pa,
-                velocity: wind_mps,
-            }
-        }
-        None => ambient_at(h, wind_mps),
-    }
+    let a = match &inputs.atmosphere {
+        Some(a) => a.state(h),
+        None => paradyn_flight::atmosphere::us76(h),
+    };
+    air_of(&a, wind_mps)
 }
 
 /// Atmosphere at a geometric altitude as the fluid's ambient air with a wind.
 pub fn ambient_at(altitude_m: f64, wind_mps: [f64; 3]) -> Ambient {
-    let a = paradyn_flight::atmosphere::us76(altitude_m);
+    air_of(&paradyn_flight::atmosphere::us76(altitude_m), wind_mps)
+}
+
+/// An atmospheric state as the fluid's ambient air moving at `wind_mps`.
+fn air_of(a: &paradyn_flight::atmosphere::AtmosphereState, wind_mps: [f64; 3]) -> Ambient {
     Ambient {
         rho: a.density_kg_m3,
         p: a.pressure_pa,
