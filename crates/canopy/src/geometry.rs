@@ -28,10 +28,9 @@
 //! (`s = 0`, vent material), the disk edge, the band top and the skirt (`s = l_tot`).
 //!
 //! # Mesh frame
-//! Canopy meshes use their own frame: confluence point O at the origin, symmetry axis +z with
-//! the apex at the top (z > 0). The parachute body frame of `paradyn_core::frames` has x from the
-//! apex towards O, so `x_body = -z_mesh`, `y_body = x_mesh`, `z_body = y_mesh`
-//! ([`mesh_to_body`]).
+//! Canopy meshes use their own frame ([`crate::frame`]): confluence point O at the origin,
+//! symmetry axis +z with the apex at the top (z > 0); [`mesh_to_body`] maps to the parachute
+//! body frame.
 //!
 //! # Inflated design shape
 //! Along the seams the meridian keeps its constructed length: the disk is wrapped
@@ -46,171 +45,13 @@
 use std::f64::consts::PI;
 
 use paradyn_core::error::check;
-use paradyn_core::{InputError, InputResult, Mat3, Vec3};
+use paradyn_core::{InputError, InputResult, Vec3};
 use serde::{Deserialize, Serialize};
 
-/// Map a point from mesh coordinates (O at origin, axis +z towards the apex) to the parachute
-/// body frame (x from the apex towards O): `(x, y, z)_body = (-z, y, x)_mesh`. A proper
-/// rotation (determinant +1).
-pub fn mesh_to_body(p: [f64; 3]) -> Vec3 {
-    Vec3::new(-p[2], p[1], p[0])
-}
-
-/// Inverse of [`mesh_to_body`].
-pub fn body_to_mesh(v: &Vec3) -> [f64; 3] {
-    [v.z, v.y, -v.x]
-}
-
-/// The rotation matrix `R` with `v_body = R v_mesh`.
-pub fn mesh_to_body_matrix() -> Mat3 {
-    Mat3::new(0.0, 0.0, -1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0)
-}
-
-/// Orthotropic fabric (paper eq. 22) of the canopy membrane (`canopy.membrane`).
-///
-/// `eps1 = (sig1 - nu12 sig2) / E1`, `eps2 = (sig2 - nu21 sig1) / E2` with `nu21 = nu12 E2 / E1`
-/// (symmetry of the compliance), `2 eps12 = tau / G12 + alpha tau^3`. Direction 1 is the warp,
-/// at `warp_angle_deg` from the gore centreline (disk) or the meridian (band).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct FabricParams {
-    /// Thickness t, m. Default 1e-4 (Table 2).
-    pub thickness_m: f64,
-    /// Density, kg/m^3. Default 5880 (Table 2).
-    pub density_kg_m3: f64,
-    /// Warp modulus E1, Pa. Default 4.309e8 (Table 2).
-    pub e1_pa: f64,
-    /// Fill modulus E2, Pa. Default 4.309e8 (Table 2 gives one modulus).
-    pub e2_pa: f64,
-    /// Poisson's ratio nu12 (nu1 of eq. 22). Default 0.3 (Table 2).
-    pub nu12: f64,
-    /// Shear modulus G12, Pa. Default none: isotropic value E1 / (2 (1 + nu12)).
-    pub g12_pa: Option<f64>,
-    /// Nonlinear shear coefficient alpha of eq. 22, 1/Pa^3. Default 0 (linear shear).
-    pub shear_alpha_per_pa3: f64,
-    /// Angle of the warp from the gore centreline (disk) / meridian (band), degrees. Default 0.
-    pub warp_angle_deg: f64,
-    /// Stiffness kept in compression, as a fraction of the fabric stiffness (a "liner" that
-    /// regularises wrinkled regions). Default 0 (pure tension field).
-    pub liner_fraction: f64,
-    /// Stiffness-proportional damping time beta, s: the stress gets `beta * C : dE/dt`.
-    /// Default 2e-6 s (about 10 % of critical at the highest mode of the default mesh).
-    pub damping_time_s: f64,
-}
-
-impl Default for FabricParams {
-    fn default() -> Self {
-        Self {
-            thickness_m: 1e-4,
-            density_kg_m3: 5880.0,
-            e1_pa: 4.309e8,
-            e2_pa: 4.309e8,
-            nu12: 0.3,
-            g12_pa: None,
-            shear_alpha_per_pa3: 0.0,
-            warp_angle_deg: 0.0,
-            liner_fraction: 0.0,
-            damping_time_s: 2e-6,
-        }
-    }
-}
-
-impl FabricParams {
-    /// G12, Pa (the isotropic value when not given).
-    pub fn g12(&self) -> f64 {
-        self.g12_pa
-            .unwrap_or(self.e1_pa / (2.0 * (1.0 + self.nu12)))
-    }
-
-    /// nu21 = nu12 E2 / E1.
-    pub fn nu21(&self) -> f64 {
-        self.nu12 * self.e2_pa / self.e1_pa
-    }
-
-    /// Areal density rho t, kg/m^2.
-    pub fn areal_density(&self) -> f64 {
-        self.density_kg_m3 * self.thickness_m
-    }
-
-    /// Validate; keys are relative (`thickness_m`).
-    pub fn validate(&self) -> InputResult {
-        check::positive("thickness_m", self.thickness_m)?;
-        check::positive("density_kg_m3", self.density_kg_m3)?;
-        check::positive("e1_pa", self.e1_pa)?;
-        check::positive("e2_pa", self.e2_pa)?;
-        check::in_range("nu12", self.nu12, 0.0, 0.499)?;
-        if self.nu12 * self.nu21() >= 1.0 {
-            return Err(InputError::new(
-                "nu12",
-                format!(
-                    "nu12 nu21 = {} must be < 1 for a positive-definite fabric",
-                    self.nu12 * self.nu21()
-                ),
-            ));
-        }
-        if let Some(g) = self.g12_pa {
-            check::positive("g12_pa", g)?;
-        }
-        check::non_negative("shear_alpha_per_pa3", self.shear_alpha_per_pa3)?;
-        check::in_range("warp_angle_deg", self.warp_angle_deg, -180.0, 180.0)?;
-        check::in_range("liner_fraction", self.liner_fraction, 0.0, 1.0)?;
-        check::non_negative("damping_time_s", self.damping_time_s)?;
-        Ok(())
-    }
-}
-
-/// A reinforcing tape (radial tapes, rings): a tension-only band of width `canopy.tape_width_m`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct TapeParams {
-    /// Thickness, m. Default 1e-3 (Table 2).
-    pub thickness_m: f64,
-    /// Density, kg/m^3. Default 6800 (Table 2).
-    pub density_kg_m3: f64,
-    /// Young's modulus, Pa. Default 4.309e8 (seams and edges), 5.309e8 (vent), Table 2.
-    pub modulus_pa: f64,
-    /// Poisson's ratio (Table 2: 0.14). Not used by the one-dimensional tape model.
-    pub poisson: f64,
-    /// Damping C of eq. 23 (F = p(eps) + C deps/dt), N s. Default 0.05.
-    pub damping_n_s: f64,
-}
-
-impl TapeParams {
-    /// Seam and edge reinforcement of Table 2.
-    pub fn seam_default() -> Self {
-        Self {
-            thickness_m: 1e-3,
-            density_kg_m3: 6800.0,
-            modulus_pa: 4.309e8,
-            poisson: 0.14,
-            damping_n_s: 0.05,
-        }
-    }
-
-    /// Vent (aperture) reinforcement of Table 2.
-    pub fn vent_default() -> Self {
-        Self {
-            modulus_pa: 5.309e8,
-            ..Self::seam_default()
-        }
-    }
-
-    /// Validate; keys are relative.
-    pub fn validate(&self) -> InputResult {
-        check::positive("thickness_m", self.thickness_m)?;
-        check::positive("density_kg_m3", self.density_kg_m3)?;
-        check::positive("modulus_pa", self.modulus_pa)?;
-        check::in_range("poisson", self.poisson, 0.0, 0.5)?;
-        check::non_negative("damping_n_s", self.damping_n_s)?;
-        Ok(())
-    }
-}
-
-impl Default for TapeParams {
-    fn default() -> Self {
-        Self::seam_default()
-    }
-}
+pub use crate::frame::{body_to_mesh, mesh_to_body, mesh_to_body_matrix};
+use crate::material::cable::tabulated_or_linear;
+pub use crate::material::{FabricParams, TapeParams};
+use crate::solver::SolverParams;
 
 /// Mesh resolution (`canopy.mesh`). The defaults give 15,240 triangles (the paper: 14,888) and
 /// 1,872 suspension-line elements (the paper's count) plus tapes and rings.
@@ -307,7 +148,7 @@ pub struct CanopyParams {
     /// Mesh resolution.
     pub mesh: MeshParams,
     /// Structural solver knobs.
-    pub solver: crate::fem::SolverParams,
+    pub solver: SolverParams,
 }
 
 impl Default for CanopyParams {
@@ -328,7 +169,7 @@ impl Default for CanopyParams {
             folded_vent_radius_ratio: 0.01,
             folded_skirt_radius_ratio: 0.06,
             mesh: MeshParams::default(),
-            solver: crate::fem::SolverParams::default(),
+            solver: SolverParams::default(),
         }
     }
 }
@@ -682,27 +523,6 @@ impl LineParams {
     }
 }
 
-/// `p(eps)` from a table (see [`LineParams::tension_table`]) or `ea * eps` when empty.
-pub fn tabulated_or_linear(table: &[[f64; 2]], ea: f64, eps: f64) -> f64 {
-    if eps <= 0.0 {
-        return 0.0;
-    }
-    if table.is_empty() {
-        return ea * eps;
-    }
-    let mut prev = [0.0, 0.0];
-    for p in table {
-        if eps <= p[0] {
-            return prev[1] + (p[1] - prev[1]) * (eps - prev[0]) / (p[0] - prev[0]);
-        }
-        prev = *p;
-    }
-    let n = table.len();
-    let before = if n >= 2 { table[n - 2] } else { [0.0, 0.0] };
-    let slope = (prev[1] - before[1]) / (prev[0] - before[0]);
-    prev[1] + slope * (eps - prev[0])
-}
-
 /// Rigid-body mass properties of an axisymmetric body about the confluence point O.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct MassProperties {
@@ -979,16 +799,5 @@ mod tests {
         assert!((l.tension(0.005) - 50.0).abs() < 1e-9);
         assert!((l.tension(0.03) - 500.0).abs() < 1e-9);
         assert_eq!(l.tension(-0.01), 0.0);
-    }
-
-    #[test]
-    fn mesh_to_body_is_a_rotation() {
-        let r = mesh_to_body_matrix();
-        assert!((r.determinant() - 1.0).abs() < 1e-15);
-        let p = [1.0, 2.0, 3.0];
-        assert_eq!(mesh_to_body(p), r * Vec3::from(p));
-        assert_eq!(body_to_mesh(&mesh_to_body(p)), p);
-        // The apex (z > 0 in the mesh) lies at negative body x.
-        assert!(mesh_to_body([0.0, 0.0, 1.0]).x < 0.0);
     }
 }

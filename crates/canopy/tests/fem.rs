@@ -2,8 +2,8 @@
 //! conservation, subcycling, wrinkling and determinism.
 
 use paradyn_canopy::fem::cable::CableMat;
-use paradyn_canopy::fem::membrane::MembraneMat;
 use paradyn_canopy::geometry::FabricParams;
+use paradyn_canopy::material::OrthotropicFabric;
 use paradyn_canopy::mesh::{circular_membrane, rectangle, Mesh};
 use paradyn_canopy::{
     CanopyMesh, CanopyParams, LineParams, Loads, PartMaterial, PartMaterials, SolverParams, State,
@@ -93,7 +93,7 @@ fn patch_test_uniform_stretch_gives_uniform_exact_stress() {
     let (a1, a2) = (fe(e1), fe(e2));
     let d = |p: [f64; 2], q: [f64; 2]| p[0] * q[0] + p[1] * q[1];
     let (e11, e22, g12) = (0.5 * (d(a1, a1) - 1.0), 0.5 * (d(a2, a2) - 1.0), d(a1, a2));
-    let mm = MembraneMat::from_fabric(&f, true);
+    let mm = OrthotropicFabric::from_fabric(&f);
     let want = [
         mm.c11 * e11 + mm.c12 * e22,
         mm.c12 * e11 + mm.c22 * e22,

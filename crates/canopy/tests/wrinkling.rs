@@ -6,8 +6,9 @@
 //! Every check runs with wrinkling on, the default of every canopy run.
 
 use paradyn_canopy::fem::membrane::{membrane_force, tri_ref, MembraneMat};
-use paradyn_canopy::fem::wrinkling::{relaxed_stress, SLACK, TAUT, WRINKLED};
 use paradyn_canopy::geometry::FabricParams;
+use paradyn_canopy::material::wrinkling::{relaxed_stress, SLACK, TAUT, WRINKLED};
+use paradyn_canopy::material::OrthotropicFabric;
 use paradyn_canopy::mesh::{icosphere, rectangle, Mesh};
 use paradyn_canopy::{
     Loads, PartMaterial, PartMaterials, SolverParams, State, StepInput, Structure,
@@ -326,7 +327,7 @@ fn biaxial_compression_is_slack_with_zero_stress_and_energy() {
     assert!(states.iter().all(|&v| v == SLACK));
     assert!(dirs.iter().all(|d| *d == [0.0; 3]));
     // Just off the boundary the stress is small: slack is reached continuously.
-    let mm = MembraneMat::from_fabric(&f, true);
+    let mm = OrthotropicFabric::from_fabric(&f);
     let r = relaxed_stress([1e-9, -0.02, 0.0], &mm);
     assert_eq!(r.state, WRINKLED);
     assert!((r.s[0] - f.e1_pa * 1e-9).abs() < 1e-6 * f.e1_pa * 1e-9);
@@ -424,7 +425,7 @@ fn strain_norm(e: [f64; 3]) -> f64 {
 }
 
 /// The fabric's largest modulus in the tensor norm: the Lipschitz constant of the law.
-fn max_modulus(m: &MembraneMat) -> f64 {
+fn max_modulus(m: &OrthotropicFabric) -> f64 {
     let (a, b, c) = (m.c11, m.c22, m.c12);
     let l = 0.5 * (a + b) + (0.25 * (a - b) * (a - b) + c * c).sqrt();
     l.max(2.0 * m.g12)
@@ -462,7 +463,7 @@ proptest! {
         r in prop::array::uniform3(-0.1f64..0.1), gap in prop::sample::select(vec![1e-4, 1e-6, 1e-8]),
     ) {
         let f = materials()[k];
-        let mm = MembraneMat::from_fabric(&f, true);
+        let mm = OrthotropicFabric::from_fabric(&f);
         let eb = uniaxial_strain(&f, sig, th);
         let (_, mt) = along(th);
         let scale = sig / f.e1_pa;
@@ -489,7 +490,7 @@ proptest! {
         r in prop::array::uniform3(-0.1f64..0.1), gap in prop::sample::select(vec![1e-4, 1e-6, 1e-8]),
     ) {
         let f = materials()[k];
-        let mm = MembraneMat::from_fabric(&f, true);
+        let mm = OrthotropicFabric::from_fabric(&f);
         let (nt, mt) = along(th);
         let eb = [-e2 * mt[0], -e2 * mt[1], -e2 * mt[2]];
         let d: Vec<f64> = (0..3).map(|i| e2 * gap * (nt[i] + r[i])).collect();
@@ -513,7 +514,7 @@ proptest! {
         d in prop::array::uniform3(-1.0f64..1.0),
     ) {
         let f = materials()[k];
-        let mm = MembraneMat::from_fabric(&f, true);
+        let mm = OrthotropicFabric::from_fabric(&f);
         let r = relaxed_stress(e, &mm);
         prop_assume!(r.state == WRINKLED);
         let h = 1e-7;

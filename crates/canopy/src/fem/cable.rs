@@ -2,62 +2,10 @@
 //!
 //! `F = 0` for `eps <= 0`, `F = p(eps) + C deps/dt` for `eps > 0`, and never compressive, with
 //! the engineering strain `eps = l / L0 - 1` and `deps/dt = (x2 - x1).(v2 - v1) / (l L0)`.
-//! `p` is linear (`E A eps`) or tabulated (see [`crate::geometry::LineParams::tension_table`]).
+//! `p` and the damping are the law [`CableMat`] of [`crate::material::cable`]; this is the
+//! element's kinematics.
 
-use crate::geometry::tabulated_or_linear;
-
-/// Cable material, precomputed.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CableMat {
-    /// Axial stiffness E A, N.
-    pub ea: f64,
-    /// Mass per unit length, kg/m.
-    pub mass_per_length: f64,
-    /// Damping C, N s.
-    pub damping: f64,
-    /// Optional `[strain, tension]` table (empty: linear).
-    pub table: Vec<[f64; 2]>,
-}
-
-impl CableMat {
-    /// Largest tangent stiffness d p / d eps, N (for the stable step).
-    pub fn max_stiffness(&self) -> f64 {
-        let mut k: f64 = if self.table.is_empty() { self.ea } else { 0.0 };
-        let mut prev = [0.0, 0.0];
-        for p in &self.table {
-            k = k.max((p[1] - prev[1]) / (p[0] - prev[0]));
-            prev = *p;
-        }
-        k
-    }
-
-    /// Tension p(eps) without damping, N.
-    #[inline]
-    pub fn tension(&self, eps: f64) -> f64 {
-        tabulated_or_linear(&self.table, self.ea, eps)
-    }
-
-    /// Strain energy of an element of reference length `l0` at strain `eps`, J (exact for the
-    /// linear law; trapezoidal over the table otherwise).
-    pub fn energy(&self, eps: f64, l0: f64) -> f64 {
-        if eps <= 0.0 {
-            return 0.0;
-        }
-        if self.table.is_empty() {
-            return 0.5 * self.ea * eps * eps * l0;
-        }
-        let mut w = 0.0;
-        let mut prev = [0.0, 0.0];
-        for p in &self.table {
-            if eps <= p[0] {
-                return (w + 0.5 * (prev[1] + self.tension(eps)) * (eps - prev[0])) * l0;
-            }
-            w += 0.5 * (prev[1] + p[1]) * (p[0] - prev[0]);
-            prev = *p;
-        }
-        (w + 0.5 * (prev[1] + self.tension(eps)) * (eps - prev[0])) * l0
-    }
-}
+pub use crate::material::CableMat;
 
 /// Output of the cable kernel.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -103,12 +51,7 @@ pub fn cable_force_opt(
     }
     let dv = [v2[0] - v1[0], v2[1] - v1[1], v2[2] - v1[2]];
     let rate = (d[0] * dv[0] + d[1] * dv[1] + d[2] * dv[2]) / (l * l0);
-    let p = if m.table.is_empty() {
-        m.ea * eps
-    } else {
-        m.tension(eps)
-    };
-    let t = (p + m.damping * rate).max(0.0);
+    let t = m.axial_force(eps, rate);
     let k = t / l;
     CableOut {
         f1: [k * d[0], k * d[1], k * d[2]],
@@ -157,17 +100,5 @@ mod tests {
         assert!((o.tension - 10.0).abs() < 1e-9);
         assert!((o.f1[1] - 10.0).abs() < 1e-9);
         assert!((o.energy - 0.05).abs() < 1e-12);
-    }
-
-    #[test]
-    fn table_energy_integrates_tension() {
-        let m = CableMat {
-            table: vec![[0.01, 10.0], [0.02, 30.0]],
-            ..mat()
-        };
-        assert_eq!(m.max_stiffness(), 2000.0);
-        // Energy = area under p: 0.05 + 0.2 at eps = 0.02, per unit length.
-        assert!((m.energy(0.02, 1.0) - 0.25).abs() < 1e-12);
-        assert!((m.energy(0.005, 2.0) - 2.0 * 0.5 * 5.0 * 0.005).abs() < 1e-12);
     }
 }

@@ -37,58 +37,17 @@
 
 pub mod cable;
 pub mod membrane;
-pub mod wrinkling;
 
-use paradyn_core::error::check;
-use paradyn_core::{InputError, InputResult, UnitQuat, Vec3};
+use paradyn_core::{InputError, UnitQuat, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::geometry::{mesh_to_body, CanopyParams, LineParams, TapeParams};
-use crate::mesh::{part, Mesh, Shape};
+use crate::frame::mesh_to_body;
+use crate::material::{FabricParams, StiffnessDamping};
+use crate::mesh::{Mesh, Shape};
+pub use crate::solver::SolverParams;
 use cable::{cable_force, CableMat};
 use membrane::{membrane_force, tri_ref, MembraneMat, TriRef};
-
-/// Solver knobs (`canopy.solver`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SolverParams {
-    /// Fraction of the stable step used. Default 0.9.
-    pub dt_safety: f64,
-    /// Subcycle the fast cables (suspension lines). Default true.
-    pub subcycle_lines: bool,
-    /// Tension-field wrinkling: the fabric law relaxed so that it carries no compression
-    /// (taut, wrinkled or slack; [`wrinkling`]). Default true.
-    pub wrinkling: bool,
-    /// Mass-proportional damping a, 1/s (force -a m v). Default 0.
-    pub mass_damping_per_s: f64,
-    /// Mass scaling target step, s; none (default) disables mass scaling.
-    pub mass_scaling_dt_s: Option<f64>,
-}
-
-impl Default for SolverParams {
-    fn default() -> Self {
-        Self {
-            dt_safety: 0.9,
-            subcycle_lines: true,
-            wrinkling: true,
-            mass_damping_per_s: 0.0,
-            mass_scaling_dt_s: None,
-        }
-    }
-}
-
-impl SolverParams {
-    /// Validate; keys are relative.
-    pub fn validate(&self) -> InputResult {
-        check::in_range("dt_safety", self.dt_safety, 1e-3, 1.0)?;
-        check::non_negative("mass_damping_per_s", self.mass_damping_per_s)?;
-        if let Some(t) = self.mass_scaling_dt_s {
-            check::positive("mass_scaling_dt_s", t)?;
-        }
-        Ok(())
-    }
-}
 
 /// Material of a part.
 #[derive(Debug, Clone, PartialEq)]
@@ -101,7 +60,7 @@ pub enum PartMaterial {
 
 impl PartMaterial {
     /// The membrane of a fabric, with or without the wrinkling law.
-    pub fn fabric(f: &crate::geometry::FabricParams, wrinkling: bool) -> Self {
+    pub fn fabric(f: &FabricParams, wrinkling: bool) -> Self {
         PartMaterial::Membrane(
             MembraneMat::from_fabric(f, wrinkling),
             f.thickness_m,
@@ -118,36 +77,6 @@ pub struct PartMaterials {
 }
 
 impl PartMaterials {
-    /// The DGB's materials for the ids of [`crate::mesh::part`].
-    pub fn dgb(c: &CanopyParams, l: &LineParams) -> Self {
-        let fab = PartMaterial::fabric(&c.membrane, c.solver.wrinkling);
-        let tape = |t: &TapeParams| {
-            let a = c.tape_width_m * t.thickness_m;
-            PartMaterial::Cable(CableMat {
-                ea: t.modulus_pa * a,
-                mass_per_length: t.density_kg_m3 * a,
-                damping: t.damping_n_s,
-                table: vec![],
-            })
-        };
-        let line = PartMaterial::Cable(CableMat {
-            ea: l.modulus_pa * l.area_m2,
-            mass_per_length: l.density_kg_m3 * l.area_m2,
-            damping: l.damping_n_s,
-            table: l.tension_table.clone(),
-        });
-        Self {
-            parts: vec![
-                (part::DISK, fab.clone()),
-                (part::BAND, fab),
-                (part::RADIAL_TAPE, tape(&c.seam)),
-                (part::VENT_RING, tape(&c.vent_reinforcement)),
-                (part::EDGE_RING, tape(&c.seam)),
-                (part::LINE, line),
-            ],
-        }
-    }
-
     fn get(&self, id: u32) -> Option<&PartMaterial> {
         self.parts.iter().find(|(i, _)| *i == id).map(|(_, m)| m)
     }
@@ -477,7 +406,7 @@ impl Structure {
             let h = 2.0 * area / lmax;
             let mm = &mem_mats[k];
             let c = (mm.wave_modulus() / rho).sqrt();
-            let mut dt = h / c * damp_factor(mm.beta * c / h);
+            let mut dt = h / c * damp_factor(mm.damping.time_s * c / h);
             let mut rho_eff = rho;
             if let Some(tg) = target {
                 if dt < tg {
@@ -619,22 +548,6 @@ impl Structure {
             attachment,
             mass_damping: solver.mass_damping_per_s,
         })
-    }
-
-    /// The DGB structure from generated parameters: materials of [`PartMaterials::dgb`],
-    /// attachment at the confluence node.
-    pub fn dgb(
-        m: &crate::mesh::CanopyMesh,
-        c: &CanopyParams,
-        l: &LineParams,
-    ) -> Result<Self, InputError> {
-        Self::new(
-            &m.mesh,
-            &m.warp,
-            &PartMaterials::dgb(c, l),
-            &c.solver,
-            Some(m.confluence),
-        )
     }
 
     /// Nodes.
@@ -1045,7 +958,7 @@ impl Structure {
     fn static_membrane(&self, st: &State, e: usize, p: f64) -> membrane::MembraneOut {
         let t = self.tri[e];
         let m = MembraneMat {
-            beta: 0.0,
+            damping: StiffnessDamping::default(),
             ..self.mem_mats[self.tri_mat[e] as usize]
         };
         membrane_force(
@@ -1070,7 +983,8 @@ impl Structure {
     }
 
     /// Wrinkle field at `st`, per triangle (allocates; diagnostics and VTK snapshots): the
-    /// state ([`wrinkling::TAUT`] 0, [`wrinkling::WRINKLED`] 1, [`wrinkling::SLACK`] 2) and,
+    /// state ([`crate::material::wrinkling::TAUT`] 0, [`crate::material::wrinkling::WRINKLED`]
+    /// 1, [`crate::material::wrinkling::SLACK`] 2) and,
     /// for wrinkled triangles, the unit tension direction (the wrinkles' crests) in the
     /// current configuration, zero otherwise. The state is the one [`Structure::step`] sees
     /// at these positions (it does not depend on the velocities).

@@ -8,8 +8,11 @@
 //!
 //! `W_rel(E) = min_{P >= 0} W(E + P) = max_{S >= 0} [S : E - U(S)]`,
 //!
-//! with `W` the fabric law of [`super::membrane`] (paper eq. 22) and `U` its complementary
-//! energy. Both problems are convex; their optimality conditions `S >= 0`, `P >= 0`, `S P = 0`
+//! with `W` the fabric law (any [`MembraneMaterial`]; the canopy's is the orthotropic one of
+//! [`super::orthotropic`], paper eq. 22) and `U` its complementary energy. [`relaxed_stress`]
+//! is this layer over any material: it tells the states apart and asks the material for its
+//! wrinkled state ([`MembraneMaterial::wrinkled_state`]); what follows it is the orthotropic
+//! fabric's ([`Compliance::wrinkled_state`]). Both problems are convex; their optimality conditions `S >= 0`, `P >= 0`, `S P = 0`
 //! leave three states, told apart exactly by the mixed criterion (also for an orthotropic
 //! fabric: the criterion has no gap once the wrinkled state below is solved exactly):
 //! - **taut**: the smaller principal stress of `S(E)` is positive: `P = 0`, `S = S(E)`;
@@ -68,7 +71,8 @@
 //! function of `E` with the fabric's largest modulus as constant (the gradient of an infimal
 //! convolution of `W` with the cone's indicator), which the tests check.
 
-use super::membrane::{fabric_stress, shear_stress, MembraneMat};
+use super::orthotropic::shear_stress;
+use super::MembraneMaterial;
 
 /// Taut: both principal stresses positive.
 pub const TAUT: u8 = 0;
@@ -103,11 +107,13 @@ const TOL_LAST: f64 = 1e-7;
 /// Largest direction step before a bracket is found, rad.
 const MAX_STEP: f64 = 0.35;
 
-/// The relaxed fabric law at the Green-Lagrange strain `e = [E11, E22, 2 E12]` (warp/fill
-/// basis). Taut elements take the fast path (the plain law and one principal-stress test).
+/// The relaxed law of material `m` at the Green-Lagrange strain `e = [E11, E22, 2 E12]`
+/// (warp/fill basis): taut when the smaller principal stress of `S(E)` is positive (the fast
+/// path: the plain law and one principal-stress test), slack when the larger principal strain
+/// `em + er` is not, wrinkled ([`MembraneMaterial::wrinkled_state`]) otherwise.
 #[inline]
-pub fn relaxed_stress(e: [f64; 3], m: &MembraneMat) -> Relaxed {
-    let (s, w) = fabric_stress(e, m);
+pub fn relaxed_stress<M: MembraneMaterial>(e: [f64; 3], m: &M) -> Relaxed {
+    let (s, w) = m.stress_energy(e);
     let mean = 0.5 * (s[0] + s[1]);
     let rad = (0.25 * (s[0] - s[1]) * (s[0] - s[1]) + s[2] * s[2]).sqrt();
     if mean - rad > 0.0 {
@@ -123,11 +129,7 @@ pub fn relaxed_stress(e: [f64; 3], m: &MembraneMat) -> Relaxed {
     if em + er <= 0.0 {
         return slack();
     }
-    let k = &m.compliance;
-    if k.iso {
-        return isotropic(e, k, em, er);
-    }
-    wrinkled(e, k, em, er)
+    m.wrinkled_state(e, em, er)
 }
 
 /// The wrinkled state of an isotropic fabric with linear shear, in closed form:
@@ -195,6 +197,17 @@ pub struct Compliance {
 }
 
 impl Compliance {
+    /// The wrinkled state of the orthotropic fabric at `e` with the mean `em` and radius `er`
+    /// of the principal strains (`em + er > 0`): in closed form when isotropic with linear
+    /// shear, else the direction solve of the module docs.
+    #[inline]
+    pub fn wrinkled_state(&self, e: [f64; 3], em: f64, er: f64) -> Relaxed {
+        if self.iso {
+            return isotropic(e, self, em, er);
+        }
+        wrinkled(e, self, em, er)
+    }
+
     /// From the stiffness `C11, C22, C12` (Pa), `G12` (Pa) and the shear law's `alpha`
     /// (1/Pa^3).
     pub fn new(c11: f64, c22: f64, c12: f64, g12: f64, alpha: f64) -> Self {
@@ -492,19 +505,16 @@ fn finish(e: [f64; 3], k: &Compliance, sigma: f64, c: f64, s: f64, tol: f64) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::FabricParams;
+    use crate::material::{FabricParams, OrthotropicFabric};
 
-    fn ortho(g12: f64, alpha: f64) -> MembraneMat {
-        MembraneMat::from_fabric(
-            &FabricParams {
-                e2_pa: 2.0e8,
-                g12_pa: Some(g12),
-                nu12: 0.25,
-                shear_alpha_per_pa3: alpha,
-                ..FabricParams::default()
-            },
-            true,
-        )
+    fn ortho(g12: f64, alpha: f64) -> OrthotropicFabric {
+        OrthotropicFabric::from_fabric(&FabricParams {
+            e2_pa: 2.0e8,
+            g12_pa: Some(g12),
+            nu12: 0.25,
+            shear_alpha_per_pa3: alpha,
+            ..FabricParams::default()
+        })
     }
 
     /// A cheap deterministic generator (the proptests in tests/ sample more widely).
@@ -520,7 +530,7 @@ mod tests {
     /// nonlinear-shear fabrics.
     #[test]
     fn wrinkled_stress_is_the_law_at_the_relaxed_strain() {
-        let iso = MembraneMat::from_fabric(&FabricParams::default(), true);
+        let iso = OrthotropicFabric::from_fabric(&FabricParams::default());
         let mats = [
             iso,
             ortho(5e7, 0.0),
@@ -548,7 +558,7 @@ mod tests {
                     e[1] + r.beta * c * c,
                     e[2] - 2.0 * r.beta * c * s,
                 ];
-                let (sl, wl) = fabric_stress(ee, m);
+                let (sl, wl) = m.stress_energy(ee);
                 let scale = r.s[0].abs() + r.s[1].abs() + 1.0;
                 for i in 0..3 {
                     assert!(
@@ -584,7 +594,7 @@ mod tests {
                     0.01 * lcg(&mut seed),
                     0.02 * lcg(&mut seed),
                 ];
-                let (s, _) = fabric_stress(e, &m);
+                let (s, _) = m.stress_energy(e);
                 let mean = 0.5 * (s[0] + s[1]);
                 let rad = (0.25 * (s[0] - s[1]).powi(2) + s[2] * s[2]).sqrt();
                 let em = 0.5 * (e[0] + e[1]);
@@ -608,7 +618,7 @@ mod tests {
     /// The isotropic closed form is what the general solve gives.
     #[test]
     fn isotropic_closed_form_matches_the_general_solve() {
-        let m = MembraneMat::from_fabric(&FabricParams::default(), true);
+        let m = OrthotropicFabric::from_fabric(&FabricParams::default());
         assert!(m.compliance.iso);
         let mut seed = 3;
         let mut n = 0;
@@ -639,7 +649,7 @@ mod tests {
 
     #[test]
     fn isotropic_tension_direction_is_the_principal_strain() {
-        let m = MembraneMat::from_fabric(&FabricParams::default(), true);
+        let m = OrthotropicFabric::from_fabric(&FabricParams::default());
         let e = [0.01, -0.02, 0.006];
         let r = relaxed_stress(e, &m);
         assert_eq!(r.state, WRINKLED);
