@@ -7,8 +7,10 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use paradyn_sim::config::{load, ConfigSource};
-use paradyn_sim::fsi::{FsiSystem, PayloadMode};
-use paradyn_sim::setup::{read_flight_inputs, Config};
+use paradyn_sim::fsi::FsiSystem;
+use paradyn_sim::params::PayloadMode;
+use paradyn_sim::setup::read_flight_inputs;
+use paradyn_sim::Config;
 
 fn system(file: Option<&str>) -> FsiSystem {
     let loaded = load::<Config>(&ConfigSource {

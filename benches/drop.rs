@@ -3,7 +3,8 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use paradyn_flight::{simulate, Control};
-use paradyn_sim::setup::{read_flight_inputs, Config, FlightInputs};
+use paradyn_sim::setup::{read_flight_inputs, FlightInputs};
+use paradyn_sim::Config;
 use paradyn_sim::Loaded;
 
 fn default_inputs() -> FlightInputs {

@@ -7,62 +7,17 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, FromArgMatches, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use paradyn_sim::{config, ConfigSource, Progress, RunContext, Scenario, SimError};
+use paradyn_core::InputError;
+use paradyn_sim::commands::{self, Command};
+use paradyn_sim::scenario::Host;
+use paradyn_sim::{ConfigSource, Progress, RunContext, SimError};
 
-#[derive(Parser)]
-#[command(name = "paradyn", version, about = "Parachute-payload airdrop simulator", long_about = None)]
-struct Cli {
-    #[command(subcommand)]
-    command: Command,
-}
-
-#[derive(Args, Clone)]
-struct Common {
-    /// Scenario file (TOML). Without it the built-in default (the paper's case) runs.
-    #[arg(long, value_name = "FILE")]
-    config: Option<PathBuf>,
-    /// Override a key by dotted TOML path, e.g. `payload.mass_kg=120`. Repeatable.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    sets: Vec<String>,
-    /// Output directory (default `runs/<command>-<UTC timestamp>`).
-    #[arg(long, value_name = "DIR")]
-    out: Option<PathBuf>,
-    /// Worker threads (default: all cores; at most 4 per core).
-    #[arg(long, value_name = "N")]
-    threads: Option<usize>,
-    /// No progress bar and no summary on the terminal.
-    #[arg(long)]
-    quiet: bool,
-    /// Replace a previous run in `--out` (a directory holding a run's `config.toml`);
-    /// without it a non-empty `--out` is refused.
-    #[arg(long)]
-    force: bool,
-    /// Pause at this simulated time (s): write a checkpoint and stop as Ctrl-C does (exit
-    /// 130); `paradyn resume DIR` continues. Resumable commands only (drop).
-    #[arg(long, value_name = "SECONDS")]
-    stop_after: Option<f64>,
-}
-
+/// The commands the binary itself owns; every other command comes from the registry
+/// ([`paradyn_sim::commands::ALL`]) with the [`Common`] options.
 #[derive(Subcommand)]
-enum Command {
-    /// Table-driven 9DOF drop from release to landing (the main job).
-    Drop(Common),
-    /// Canopy inflation from the folded cone, fully coupled (canopy FEM, fluid, penalty).
-    Inflate(Common),
-    /// Canopy drag and moment coefficients against angle of attack from coupled runs.
-    Coeffs(Common),
-    /// Fluid-only verification problem (Riemann, blast, vortex, uniform stream).
-    Fluid(Common),
-    /// Generate the DGB canopy meshes (reference, inflated, folded) as VTK and Gmsh.
-    Mesh(Common),
-    /// Trim, 5DOF and 9DOF eigen-analysis, and gust response.
-    Stability(Common),
-    /// Computed air release point: where to release so the nominal drop lands on a target.
-    Carp(Common),
-    /// Monte Carlo landing dispersion (CEP, sigma ellipses).
-    Dispersion(Common),
+enum Own {
     /// Continue an interrupted or paused run from its checkpoint, into the same outputs.
     Resume {
         /// The run directory (holding `config.toml` and `checkpoint.bin`).
@@ -93,42 +48,86 @@ enum Command {
     },
 }
 
+#[derive(Args, Clone)]
+struct Common {
+    /// Scenario file (TOML). Without it the built-in default (the paper's case) runs.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Override a key by dotted TOML path, e.g. `payload.mass_kg=120`. Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// Output directory (default `runs/<command>-<UTC timestamp>`).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Worker threads (default: all cores; at most 4 per core).
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+    /// No progress bar and no summary on the terminal.
+    #[arg(long)]
+    quiet: bool,
+    /// Replace a previous run in `--out` (a directory holding a run's `config.toml`);
+    /// without it a non-empty `--out` is refused.
+    #[arg(long)]
+    force: bool,
+    /// Pause at this simulated time (s): write a checkpoint and stop as Ctrl-C does (exit
+    /// 130); `paradyn resume DIR` continues. Resumable commands only (drop).
+    #[arg(long, value_name = "SECONDS")]
+    stop_after: Option<f64>,
+}
+
+/// The command line: the registry's commands (each with [`Common`]), then [`Own`].
+fn cli() -> clap::Command {
+    let mut cmd = clap::Command::new("paradyn")
+        .version(env!("CARGO_PKG_VERSION"))
+        .about("Parachute-payload airdrop simulator")
+        .subcommand_required(true)
+        .arg_required_else_help(true);
+    for c in commands::ALL {
+        let about = c.about.trim_end_matches('.');
+        cmd = cmd.subcommand(Common::augment_args(
+            clap::Command::new(c.name).about(format!("{about}.")),
+        ));
+    }
+    Own::augment_subcommands(cmd)
+}
+
 fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
-        Ok(c) => c,
+    let matches = match cli().try_get_matches() {
+        Ok(m) => m,
         Err(e) => {
             let code = if e.use_stderr() { 2 } else { 0 };
             let _ = e.print();
             return ExitCode::from(code);
         }
     };
-    let code = match cli.command {
-        Command::Drop(c) => run_scenario::<paradyn_sim::drop::DropScenario>("drop", &c),
-        Command::Inflate(c) => {
-            run_scenario::<paradyn_sim::inflate_cmd::InflateScenario>("inflate", &c)
+    let (name, sub) = matches.subcommand().expect("a subcommand is required");
+    let code = if let Some(c) = commands::find(name) {
+        match Common::from_arg_matches(sub) {
+            Ok(common) => run_command(c, &common),
+            Err(e) => {
+                let _ = e.print();
+                2
+            }
         }
-        Command::Coeffs(c) => run_scenario::<paradyn_sim::coeffs_cmd::CoeffsScenario>("coeffs", &c),
-        Command::Fluid(c) => run_scenario::<paradyn_sim::fluid_cmd::FluidScenario>("fluid", &c),
-        Command::Mesh(c) => run_scenario::<paradyn_sim::mesh_cmd::MeshScenario>("mesh", &c),
-        Command::Stability(c) => {
-            run_scenario::<paradyn_sim::stability_cmd::StabilityScenario>("stability", &c)
+    } else {
+        match Own::from_arg_matches(&matches) {
+            Ok(Own::Inspect {
+                file,
+                topic,
+                csv,
+                lenient,
+            }) => inspect(&file, topic.as_deref(), csv, lenient),
+            Ok(Own::Resume {
+                dir,
+                quiet,
+                threads,
+                stop_after,
+            }) => resume(&dir, quiet, threads, stop_after),
+            Err(e) => {
+                let _ = e.print();
+                2
+            }
         }
-        Command::Carp(c) => run_scenario::<paradyn_sim::planning_cmd::CarpScenario>("carp", &c),
-        Command::Dispersion(c) => {
-            run_scenario::<paradyn_sim::planning_cmd::DispersionScenario>("dispersion", &c)
-        }
-        Command::Inspect {
-            file,
-            topic,
-            csv,
-            lenient,
-        } => inspect(&file, topic.as_deref(), csv, lenient),
-        Command::Resume {
-            dir,
-            quiet,
-            threads,
-            stop_after,
-        } => resume(&dir, quiet, threads, stop_after),
     };
     ExitCode::from(code)
 }
@@ -189,12 +188,13 @@ fn set_threads(threads: Option<usize>) -> Result<(), u8> {
 }
 
 /// Check `--stop-after` for `command`; `Err(exit code)` when refused.
-fn check_stop_after(command: &str, stop_after: Option<f64>) -> Result<(), u8> {
+fn check_stop_after(command: &Command, stop_after: Option<f64>) -> Result<(), u8> {
     let Some(t) = stop_after else { return Ok(()) };
-    if !paradyn_sim::checkpoint::RESUMABLE.contains(&command) {
+    if !command.resumable {
         eprintln!(
-            "error: --stop-after: `{command}` does not write checkpoints (resumable: {})",
-            paradyn_sim::checkpoint::RESUMABLE.join(", ")
+            "error: --stop-after: `{}` does not write checkpoints (resumable: {})",
+            command.name,
+            commands::resumable().join(", ")
         );
         return Err(2);
     }
@@ -205,16 +205,72 @@ fn check_stop_after(command: &str, stop_after: Option<f64>) -> Result<(), u8> {
     Ok(())
 }
 
-/// Load and validate the config, read the scenario's inputs; `Err(exit code)` on bad input.
-fn load_and_prepare<S: Scenario>(
-    src: &ConfigSource,
-) -> Result<(paradyn_sim::Loaded<S::Config>, S::Prepared), u8> {
-    let loaded = config::load::<S::Config>(src).map_err(|e| input_error(&e))?;
-    let prepared = S::prepare(&loaded).map_err(|e| input_error(&e))?;
-    Ok((loaded, prepared))
+/// The binary's outputs: `--out` (or `runs/<command>-<time>`) opened with [`open_out_dir`]
+/// and locked, or the run directory of `paradyn resume`; the SIGINT / SIGTERM / SIGHUP flag
+/// and the progress bar.
+struct Terminal {
+    /// Where the outputs go (`None`: the default directory of the command).
+    out: Option<PathBuf>,
+    /// `--force`.
+    force: bool,
+    /// `--quiet`.
+    quiet: bool,
+    /// `--stop-after`.
+    stop_after_s: Option<f64>,
+    /// The checkpoint a resumed run continues from (its directory is `out`, already locked).
+    resume: Option<Arc<paradyn_sim::checkpoint::Envelope>>,
+    /// The run directory's lock, held until the run ends.
+    lock: Option<OutLock>,
+    /// The output directory once opened.
+    out_dir: Option<PathBuf>,
 }
 
-fn run_scenario<S: Scenario>(command: &str, c: &Common) -> u8 {
+impl Host for Terminal {
+    fn open(
+        &mut self,
+        command: &'static str,
+        resolved_toml: &str,
+        checkpoints: bool,
+    ) -> Result<RunContext, SimError> {
+        if self.stop_after_s.is_some() && !checkpoints {
+            return Err(InputError::new(
+                "--stop-after",
+                format!("this `{command}` configuration writes no checkpoints"),
+            )
+            .into());
+        }
+        let out_dir = self.out.clone().unwrap_or_else(|| default_out_dir(command));
+        if self.resume.is_none() {
+            let lock = open_out_dir(&out_dir, self.force)
+                .map_err(|e| InputError::new(format!("--out {}", out_dir.display()), e))?;
+            self.lock = Some(lock);
+            paradyn_sim::api::write_config(&out_dir, resolved_toml)?;
+        }
+        self.out_dir = Some(out_dir.clone());
+        let interrupt = Arc::new(AtomicBool::new(false));
+        {
+            let flag = interrupt.clone();
+            // A second Ctrl-C while finalising is ignored: outputs must be complete.
+            let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+        }
+        let show = !self.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
+        let progress: Arc<dyn Progress> = if show {
+            Arc::new(Bar(Mutex::new(None)))
+        } else {
+            Arc::new(paradyn_sim::context::Silent)
+        };
+        Ok(RunContext {
+            out_dir,
+            interrupt,
+            progress,
+            stop_after_s: self.stop_after_s,
+            resume: self.resume.clone(),
+        })
+    }
+}
+
+/// `paradyn <command> [options]`.
+fn run_command(command: &Command, c: &Common) -> u8 {
     if let Err(code) = set_threads(c.threads).and_then(|()| check_stop_after(command, c.stop_after))
     {
         return code;
@@ -223,38 +279,16 @@ fn run_scenario<S: Scenario>(command: &str, c: &Common) -> u8 {
         file: c.config.clone(),
         sets: c.sets.clone(),
     };
-    let (loaded, prepared) = match load_and_prepare::<S>(&src) {
-        Ok(x) => x,
-        Err(code) => return code,
+    let mut host = Terminal {
+        out: c.out.clone(),
+        force: c.force,
+        quiet: c.quiet,
+        stop_after_s: c.stop_after,
+        resume: None,
+        lock: None,
+        out_dir: None,
     };
-    if c.stop_after.is_some() && !S::checkpoints(&loaded.config) {
-        eprintln!("error: --stop-after: this `{command}` configuration writes no checkpoints");
-        return 2;
-    }
-    let out_dir = c.out.clone().unwrap_or_else(|| default_out_dir(command));
-    let _lock = match open_out_dir(&out_dir, c.force) {
-        Ok(l) => l,
-        Err(e) => {
-            eprintln!("error: --out {}: {e}", out_dir.display());
-            return 2;
-        }
-    };
-    if let Err(e) = std::fs::write(out_dir.join("config.toml"), &loaded.resolved_toml) {
-        eprintln!(
-            "error: cannot write {}: {e}",
-            out_dir.join("config.toml").display()
-        );
-        return 1;
-    }
-    execute::<S>(
-        command,
-        prepared,
-        &loaded,
-        &out_dir,
-        c.quiet,
-        c.stop_after,
-        None,
-    )
+    execute(command, &src, &mut host)
 }
 
 /// `paradyn resume DIR`: lock the run directory, read and check its checkpoint against its
@@ -275,95 +309,52 @@ fn resume(dir: &Path, quiet: bool, threads: Option<usize>, stop_after: Option<f6
             return 2;
         }
     };
-    let _lock = match lock_run_dir(dir) {
+    let lock = match lock_run_dir(dir) {
         Ok(l) => l,
         Err(e) => {
             eprintln!("error: {}: {e}", dir.display());
             return 2;
         }
     };
-    let env = match paradyn_sim::checkpoint::read(dir, &text) {
+    let env = match paradyn_sim::checkpoint::read(dir, &text, &commands::resumable()) {
         Ok(env) => env,
         Err(e) => return input_error(&e),
     };
-    if let Err(code) = check_stop_after(&env.command, stop_after) {
+    let Some(command) = commands::find(&env.command).filter(|c| c.resumable) else {
+        eprintln!(
+            "error: a checkpoint of `{}`, which does not resume",
+            env.command
+        );
+        return 2;
+    };
+    if let Err(code) = check_stop_after(command, stop_after) {
         return code;
     }
-    match env.command.as_str() {
-        "drop" => resume_as::<paradyn_sim::drop::DropScenario>("drop", dir, env, quiet, stop_after),
-        other => {
-            eprintln!("error: a checkpoint of `{other}`, which does not resume");
-            2
-        }
-    }
-}
-
-fn resume_as<S: Scenario>(
-    command: &str,
-    dir: &Path,
-    env: paradyn_sim::checkpoint::Envelope,
-    quiet: bool,
-    stop_after: Option<f64>,
-) -> u8 {
     let src = ConfigSource {
-        file: Some(dir.join("config.toml")),
+        file: Some(config),
         sets: Vec::new(),
     };
-    let (loaded, prepared) = match load_and_prepare::<S>(&src) {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
-    execute::<S>(
-        command,
-        prepared,
-        &loaded,
-        dir,
+    let mut host = Terminal {
+        out: Some(dir.to_path_buf()),
+        force: false,
         quiet,
-        stop_after,
-        Some(Arc::new(env)),
-    )
+        stop_after_s: stop_after,
+        resume: Some(Arc::new(env)),
+        lock: Some(lock),
+        out_dir: None,
+    };
+    execute(command, &src, &mut host)
 }
 
-/// Run a prepared scenario into `out_dir` (created and locked) with the SIGINT / SIGTERM /
-/// SIGHUP flag and a progress bar, print its summary and map the outcome to the exit code.
-fn execute<S: Scenario>(
-    command: &str,
-    prepared: S::Prepared,
-    loaded: &paradyn_sim::Loaded<S::Config>,
-    out_dir: &Path,
-    quiet: bool,
-    stop_after_s: Option<f64>,
-    resume: Option<Arc<paradyn_sim::checkpoint::Envelope>>,
-) -> u8 {
-    let interrupt = Arc::new(AtomicBool::new(false));
-    {
-        let flag = interrupt.clone();
-        // A second Ctrl-C while finalising is ignored: outputs must be complete.
-        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
-    }
-    let show = !quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let progress: Arc<dyn Progress> = if show {
-        Arc::new(Bar(Mutex::new(None)))
-    } else {
-        Arc::new(paradyn_sim::context::Silent)
-    };
-    let ctx = RunContext {
-        out_dir: out_dir.to_path_buf(),
-        interrupt,
-        progress: progress.clone(),
-        stop_after_s,
-        resume,
-    };
-    let result = S::run(prepared, loaded, &ctx).and_then(|summary| {
-        paradyn_sim::api::write_report(out_dir, command, &summary, &loaded.resolved_toml)?;
-        Ok(summary)
-    });
-    progress.finish();
+/// Launch `command` into `host`, print its summary and map the outcome to the exit code.
+fn execute(command: &Command, src: &ConfigSource, host: &mut Terminal) -> u8 {
+    let result = command.launch(src, host);
+    let out_dir = host.out_dir.clone().unwrap_or_default();
     match result {
-        Ok(summary) => {
-            if !quiet {
-                println!("{}", S::describe(&summary));
-                println!("outputs: {}", out_dir.display());
+        Ok(done) => {
+            if !host.quiet {
+                println!("{}", done.description);
+                println!("outputs: {}", done.out_dir.display());
             }
             0
         }

@@ -31,7 +31,7 @@ fn committed_meshes_are_current() {
             );
         }
     }
-    let payload = paradyn_sim::mesh_cmd::payload_mesh(&c.payload);
+    let payload = paradyn_sim::setup::payload_mesh(&c.payload);
     for (ext, text) in [
         ("vtu", write_vtu(&payload, &payload.nodes, &[], &[])),
         ("msh", write_gmsh(&payload)),

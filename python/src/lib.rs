@@ -81,7 +81,7 @@ fn run(
 /// The commands `run` accepts.
 #[pyfunction]
 fn commands() -> Vec<&'static str> {
-    api::COMMANDS.to_vec()
+    api::commands()
 }
 
 #[pymodule]

@@ -4,25 +4,19 @@
 //! no progress bar and no terminal output, the caller owns the interrupt flag, and the output
 //! directory must be new or empty (no `--force`, no lock file).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use paradyn_core::InputError;
 
-use crate::{config, ConfigSource, RunContext, Scenario, SimError};
+use crate::scenario::Host;
+use crate::{commands, ConfigSource, RunContext, SimError};
 
 /// The commands [`run_command`] runs (those of the binary but `resume` and `inspect`).
-pub const COMMANDS: [&str; 8] = [
-    "drop",
-    "inflate",
-    "coeffs",
-    "fluid",
-    "mesh",
-    "stability",
-    "carp",
-    "dispersion",
-];
+pub fn commands() -> Vec<&'static str> {
+    commands::names()
+}
 
 /// Run `command` with the configuration `src` into `out_dir` (created if absent; an existing
 /// non-empty directory is refused, key `out`). Setting `interrupt` stops the run as Ctrl-C
@@ -34,58 +28,64 @@ pub fn run_command(
     out_dir: &Path,
     interrupt: Arc<AtomicBool>,
 ) -> Result<serde_json::Value, SimError> {
-    use crate::{coeffs_cmd, drop, fluid_cmd, inflate_cmd, mesh_cmd, planning_cmd, stability_cmd};
-    match command {
-        "drop" => run_as::<drop::DropScenario>(command, src, out_dir, interrupt),
-        "inflate" => run_as::<inflate_cmd::InflateScenario>(command, src, out_dir, interrupt),
-        "coeffs" => run_as::<coeffs_cmd::CoeffsScenario>(command, src, out_dir, interrupt),
-        "fluid" => run_as::<fluid_cmd::FluidScenario>(command, src, out_dir, interrupt),
-        "mesh" => run_as::<mesh_cmd::MeshScenario>(command, src, out_dir, interrupt),
-        "stability" => run_as::<stability_cmd::StabilityScenario>(command, src, out_dir, interrupt),
-        "carp" => run_as::<planning_cmd::CarpScenario>(command, src, out_dir, interrupt),
-        "dispersion" => {
-            run_as::<planning_cmd::DispersionScenario>(command, src, out_dir, interrupt)
-        }
-        other => Err(InputError::new(
+    let Some(cmd) = commands::find(command) else {
+        return Err(InputError::new(
             "command",
-            format!("unknown command `{other}`; known: {}", COMMANDS.join(", ")),
+            format!(
+                "unknown command `{command}`; known: {}",
+                commands::names().join(", ")
+            ),
         )
-        .into()),
+        .into());
+    };
+    let mut host = EmptyDir {
+        out_dir: out_dir.to_path_buf(),
+        interrupt,
+    };
+    Ok(cmd.launch(src, &mut host)?.summary)
+}
+
+/// Outputs into a new or empty directory, quietly.
+struct EmptyDir {
+    out_dir: PathBuf,
+    interrupt: Arc<AtomicBool>,
+}
+
+impl Host for EmptyDir {
+    fn open(
+        &mut self,
+        _command: &'static str,
+        resolved_toml: &str,
+        _checkpoints: bool,
+    ) -> Result<RunContext, SimError> {
+        let out_dir = &self.out_dir;
+        if let Ok(mut entries) = std::fs::read_dir(out_dir) {
+            if entries.next().is_some() {
+                return Err(InputError::new(
+                    "out",
+                    format!(
+                        "{} is not empty; choose a new or empty directory",
+                        out_dir.display()
+                    ),
+                )
+                .into());
+            }
+        }
+        paradyn_record::rundir::RunDir::create(out_dir)
+            .map_err(|e| InputError::new("out", e.to_string()))?;
+        write_config(out_dir, resolved_toml)?;
+        Ok(RunContext {
+            interrupt: self.interrupt.clone(),
+            ..RunContext::quiet(out_dir)
+        })
     }
 }
 
-fn run_as<S: Scenario>(
-    command: &str,
-    src: &ConfigSource,
-    out_dir: &Path,
-    interrupt: Arc<AtomicBool>,
-) -> Result<serde_json::Value, SimError> {
-    let loaded = config::load::<S::Config>(src)?;
-    let prepared = S::prepare(&loaded)?;
-    if let Ok(mut entries) = std::fs::read_dir(out_dir) {
-        if entries.next().is_some() {
-            return Err(InputError::new(
-                "out",
-                format!(
-                    "{} is not empty; choose a new or empty directory",
-                    out_dir.display()
-                ),
-            )
-            .into());
-        }
-    }
-    paradyn_record::rundir::RunDir::create(out_dir)
-        .map_err(|e| InputError::new("out", e.to_string()))?;
+/// Write `config.toml` (the resolved configuration) into `out_dir`.
+pub fn write_config(out_dir: &Path, resolved_toml: &str) -> Result<(), SimError> {
     let config = out_dir.join("config.toml");
-    std::fs::write(&config, &loaded.resolved_toml)
-        .map_err(|e| SimError::Output(format!("{}: {e}", config.display())))?;
-    let ctx = RunContext {
-        interrupt,
-        ..RunContext::quiet(out_dir)
-    };
-    let summary = S::run(prepared, &loaded, &ctx)?;
-    write_report(out_dir, command, &summary, &loaded.resolved_toml)?;
-    Ok(summary)
+    std::fs::write(&config, resolved_toml)
+        .map_err(|e| SimError::Output(format!("cannot write {}: {e}", config.display())))
 }
 
 /// Write `report.html` of a finished run of `command` in `out_dir`
@@ -109,7 +109,6 @@ pub fn write_report(
     )
     .map_err(|e| SimError::Output(e.to_string()))
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -10,7 +10,7 @@
 //! When checkpoints are written: every `output.checkpoint_interval_s` of simulated time, on
 //! SIGINT / SIGTERM / SIGHUP, and at `--stop-after` (a deliberate pause); the latest stays
 //! when a run diverges. A run that finishes removes its checkpoint. Which commands write
-//! them: [`RESUMABLE`].
+//! them: [`crate::commands::resumable`].
 
 use std::path::Path;
 
@@ -22,9 +22,6 @@ use crate::{RunContext, SimError};
 
 /// File name of a run's checkpoint.
 pub const FILE: &str = "checkpoint.bin";
-
-/// Commands whose runs write checkpoints and resume from them.
-pub const RESUMABLE: [&str; 1] = ["drop"];
 
 /// What `checkpoint.bin` holds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -89,8 +86,8 @@ pub fn remove(ctx: &RunContext) -> Result<(), SimError> {
 
 /// Read and check the checkpoint of the run directory `dir` against its `config.toml`
 /// (`config_toml`): a missing, foreign, truncated or corrupted file, a command that does not
-/// resume, or an edited config is an input error naming the file.
-pub fn read(dir: &Path, config_toml: &str) -> Result<Envelope, InputError> {
+/// resume (not in `resumable`), or an edited config is an input error naming the file.
+pub fn read(dir: &Path, config_toml: &str, resumable: &[&str]) -> Result<Envelope, InputError> {
     let path = dir.join(FILE);
     let name = path.display().to_string();
     let bytes = std::fs::read(&path).map_err(|e| {
@@ -105,13 +102,13 @@ pub fn read(dir: &Path, config_toml: &str) -> Result<Envelope, InputError> {
         )
     })?;
     let env: Envelope = decode_checkpoint(&bytes, &path).map_err(|e| plain(&name, e))?;
-    if !RESUMABLE.contains(&env.command.as_str()) {
+    if !resumable.contains(&env.command.as_str()) {
         return Err(InputError::new(
             &name,
             format!(
                 "a checkpoint of `{}`, which does not resume (resumable: {})",
                 env.command,
-                RESUMABLE.join(", ")
+                resumable.join(", ")
             ),
         ));
     }

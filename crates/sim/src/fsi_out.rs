@@ -288,7 +288,7 @@ impl FsiRecorder {
         ctx: &RunContext,
         fluid: &paradyn_fluid::Fluid,
     ) -> Result<(), SimError> {
-        crate::fluid_cmd::write_snapshot(ctx, fluid, self.fluid_k, &mut self.fluid_pvd)?;
+        crate::snapshots::write_snapshot(ctx, fluid, self.fluid_k, &mut self.fluid_pvd)?;
         self.fluid_k += 1;
         Ok(())
     }

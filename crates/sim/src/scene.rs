@@ -25,7 +25,8 @@ use paradyn_record::mcap::foxglove::{
 };
 use paradyn_record::mcap::{ChannelId, McapRecorder};
 
-use crate::setup::{Config, FlightInputs};
+use crate::params::Config;
+use crate::setup::FlightInputs;
 
 /// Entity id of the coupled phase's FEM mesh.
 pub const FEM_ID: &str = "canopy_fem";

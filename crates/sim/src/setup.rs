@@ -1,161 +1,19 @@
-//! The top-level configuration (every section any command reads; each has the paper's case as
-//! its default) and the assembly of the flight model from it.
+//! The inputs a configuration names, read and checked: the flight model's tables, wind
+//! profile and sounding ([`read_flight_inputs`]), the parachute's rigid body from the canopy
+//! geometry, and mesh files. Reads [`crate::params`]; imports no command.
 
 use std::path::PathBuf;
 
-use paradyn_canopy::{CanopyParams, LineParams};
+use paradyn_canopy::io::{read_gmsh, read_lsdyna, read_vtu};
+use paradyn_canopy::{CanopyParams, LineParams, Mesh};
 use paradyn_core::InputError;
-use paradyn_flight::{
-    CanopyTable, FlightParams, ParachuteBody, PayloadParams, PayloadTable, WindParams,
-};
-use serde::{Deserialize, Serialize};
+use paradyn_flight::{CanopyTable, ParachuteBody, PayloadTable};
 
-use crate::{Loaded, Validate};
+use crate::params::Config;
+use crate::Loaded;
 
 /// Prefix of a table reference that names a table compiled into the binary.
 pub const BUILTIN: &str = "builtin:";
-
-/// The whole configuration. Sections a command does not use are ignored by it but still
-/// validated, so one scenario file serves every command.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Config {
-    /// Canopy geometry, materials and mesh resolution.
-    pub canopy: CanopyParams,
-    /// Suspension lines.
-    pub lines: LineParams,
-    /// Rigid payload.
-    pub payload: PayloadParams,
-    /// Flight model: initial state, tables, integrator, deployment, inflation, apparent mass.
-    pub flight: FlightParams,
-    /// Wind.
-    pub wind: WindParams,
-    /// Record throttling and plots.
-    pub output: OutputParams,
-    /// `paradyn mesh` options.
-    pub mesh: MeshCommandParams,
-    /// `paradyn stability`: gusts, boresight, Jacobian steps.
-    pub stability: paradyn_stability::StabilityParams,
-    /// `paradyn carp`: target, release altitude, aircraft track.
-    pub carp: paradyn_planning::CarpParams,
-    /// `paradyn dispersion`: runs, seed, input distributions.
-    pub dispersion: paradyn_planning::DispersionParams,
-    /// Coupled (FSI) runs: the fluid box, its solver, the coupling.
-    pub fsi: crate::fsi::FsiParams,
-    /// `paradyn inflate`: line-stretch state, payload mode, duration.
-    pub inflate: crate::inflate_cmd::InflateParams,
-    /// `paradyn coeffs`: angles of attack, speed, averaging window.
-    pub coeffs: crate::coeffs_cmd::CoeffsParams,
-    /// `paradyn drop`: the opening model.
-    pub drop: crate::drop::DropParams,
-}
-
-/// Config section `mesh` (the `paradyn mesh` command).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct MeshCommandParams {
-    /// Import this Gmsh `.msh` v4 or LS-DYNA keyword (`.k`) mesh instead of generating the DGB;
-    /// relative to the config file. Default: none.
-    pub import_file: Option<String>,
-}
-
-/// Config section `output`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct OutputParams {
-    /// Write PNG plots. Default true.
-    pub plots: bool,
-    /// Record every n-th flight sample to MCAP (`flight.sample_dt_s` sets the sample rate).
-    /// Default 1.
-    pub mcap_every: u32,
-    /// Checkpoint interval of a `drop`, simulated seconds (`checkpoint.bin`, for
-    /// `paradyn resume`); 0 writes checkpoints only on SIGINT, SIGTERM, SIGHUP and
-    /// `--stop-after`. Default 30.
-    pub checkpoint_interval_s: f64,
-    /// Also a checkpoint after this much wall-clock time, s, in a coupled drop's coupled phase
-    /// (minutes to hours per simulated second); 0: none. Default 600. Checkpoints never change
-    /// the numbers, so the run stays deterministic.
-    pub checkpoint_wall_interval_s: f64,
-    /// Release time of a `drop`, RFC 3339 UTC (`2026-12-21T12:00:00Z`): the MCAP record's
-    /// clock, so Foxglove shows real times. Default: the wall-clock time the run started (a
-    /// resumed run keeps its record's).
-    pub release_time_utc: Option<String>,
-    /// Geodetic position of the world origin (`{ lat_deg, lon_deg, height_m }`): a `drop`
-    /// then writes `/gps` (`foxglove.LocationFix`) for Foxglove's Map panel and
-    /// `trajectory.kml`. Default none.
-    pub geodetic_origin: Option<paradyn_planning::GeodeticOrigin>,
-}
-
-impl OutputParams {
-    /// `release_time_utc` as seconds since the Unix epoch, if given.
-    pub fn release_time_s(&self) -> Result<Option<u64>, InputError> {
-        self.release_time_utc
-            .as_deref()
-            .map(paradyn_record::rundir::parse_rfc3339_utc)
-            .transpose()
-            .map_err(|e| InputError::new("output.release_time_utc", e))
-    }
-}
-
-impl Default for OutputParams {
-    fn default() -> Self {
-        Self {
-            plots: true,
-            mcap_every: 1,
-            checkpoint_interval_s: 30.0,
-            checkpoint_wall_interval_s: 600.0,
-            release_time_utc: None,
-            geodetic_origin: None,
-        }
-    }
-}
-
-impl Validate for Config {
-    fn validate(&self) -> Result<(), InputError> {
-        self.canopy.validate()?;
-        self.lines.validate()?;
-        self.payload.validate()?;
-        self.flight.validate()?;
-        self.wind.validate()?;
-        self.output.release_time_s()?;
-        if let Some(o) = &self.output.geodetic_origin {
-            o.validate().map_err(|e| e.within("output"))?;
-        }
-        if self.output.mcap_every == 0 {
-            return Err(InputError::new("output.mcap_every", "must be at least 1"));
-        }
-        let ci = self.output.checkpoint_interval_s;
-        if !(ci == 0.0 || (1e-3..=1e6).contains(&ci)) {
-            return Err(InputError::new(
-                "output.checkpoint_interval_s",
-                format!(
-                    "must be 0 (only on a stop) or within [0.001, 1e6] s, got {}",
-                    paradyn_core::error::check::num(ci)
-                ),
-            ));
-        }
-        let cw = self.output.checkpoint_wall_interval_s;
-        if !(cw == 0.0 || (1.0..=1e6).contains(&cw)) {
-            return Err(InputError::new(
-                "output.checkpoint_wall_interval_s",
-                format!(
-                    "must be 0 (none) or within [1, 1e6] s, got {}",
-                    paradyn_core::error::check::num(cw)
-                ),
-            ));
-        }
-        self.fsi.validate()?;
-        self.inflate.validate()?;
-        self.coeffs.validate()?;
-        self.drop.validate()?;
-        // The analysis sections are checked here too, whichever command runs, so one
-        // scenario file is either valid for every command or refused by each (issue 13).
-        self.stability.validate()?;
-        self.carp.validate()?;
-        self.dispersion.validate()?;
-        Ok(())
-    }
-}
 
 /// Everything the table-driven flight model needs, read and checked: the same bundle the
 /// planning analyses fly ([`paradyn_planning::DropCase`]).
@@ -282,71 +140,6 @@ pub fn parachute_body(canopy: &CanopyParams, lines: &LineParams) -> ParachuteBod
     }
 }
 
-/// Memory the machine has available now, bytes (`MemAvailable` of /proc/meminfo); `None`
-/// where that is not readable.
-pub fn available_memory_bytes() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
-}
-
-/// Most VTK snapshots one run may ask for (`output.vtk_snapshots`, `fsi.canopy_snapshots`,
-/// `fsi.fluid_snapshots`).
-pub const MAX_SNAPSHOTS: usize = 1000;
-
-/// Bytes per cell of a fluid VTK snapshot, for estimates (measured 53 B on the coarse FSI
-/// grid's `.vtr`), rounded up.
-pub const SNAPSHOT_BYTES_PER_CELL: f64 = 56.0;
-
-/// Largest estimated size of a run's fluid snapshots, bytes.
-pub const MAX_SNAPSHOT_BYTES: f64 = 50e9;
-
-/// Refuse more than [`MAX_SNAPSHOTS`] snapshots, or fluid snapshots of `cells` cells each
-/// whose estimated total exceeds [`MAX_SNAPSHOT_BYTES`] (issue 13: an output that fills the
-/// disk is refused before the run, naming `key` and the estimate).
-pub fn check_snapshots(key: &str, count: usize, cells: Option<f64>) -> Result<(), InputError> {
-    use paradyn_core::error::check::num;
-    if count > MAX_SNAPSHOTS {
-        return Err(InputError::new(
-            key,
-            format!("{count} snapshots; at most {MAX_SNAPSHOTS}"),
-        ));
-    }
-    if let Some(cells) = cells {
-        let bytes = count as f64 * cells * SNAPSHOT_BYTES_PER_CELL;
-        if bytes > MAX_SNAPSHOT_BYTES {
-            return Err(InputError::new(
-                key,
-                format!(
-                    "{count} snapshots of {} cells would write about {} GB (at most {} GB)",
-                    num(cells),
-                    num((bytes / 1e9).round()),
-                    num(MAX_SNAPSHOT_BYTES / 1e9)
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// Refuse a run whose estimated memory `bytes` exceeds 90 % of what the machine has
-/// available, naming `key` and both figures (issue 13: checked before anything is allocated
-/// or the output directory exists).
-pub fn check_memory(key: &str, bytes: u64) -> Result<(), InputError> {
-    match available_memory_bytes() {
-        Some(avail) if bytes as f64 > 0.9 * avail as f64 => Err(InputError::new(
-            key,
-            format!(
-                "needs about {:.1} GB, more than the {:.1} GB this machine has available",
-                bytes as f64 / 1e9,
-                avail as f64 / 1e9
-            ),
-        )),
-        _ => Ok(()),
-    }
-}
-
 enum Source {
     Builtin(String),
     File(PathBuf, String),
@@ -430,4 +223,46 @@ mod tests {
             .collect();
         assert!(bad.is_empty(), "{}", bad.join("\n"));
     }
+}
+
+/// The default payload's surface for `coeffs.body` (`meshes/payload.msh`): the `payload`
+/// section's cylinder of `diameter_m` and `length_m` with a conical nose of a quarter of the
+/// length (the solid that the default inertia is computed for), the nose towards -z, the
+/// origin at the centre of mass (half the length from the nose, as the flight model places
+/// it), 32 nodes around and 17 rings on the cylinder.
+pub fn payload_mesh(p: &paradyn_flight::PayloadParams) -> Mesh {
+    paradyn_canopy::payload_body(
+        p.length_m,
+        p.diameter_m,
+        0.25 * p.length_m,
+        0.5 * p.length_m,
+        32,
+        17,
+    )
+}
+
+/// Read a mesh file by its extension: Gmsh `.msh`, VTK `.vtu` (ASCII) or LS-DYNA
+/// `.k`/`.key`/`.dyn`, checked ([`paradyn_canopy::Mesh::check`]); `key` is the config key
+/// that named it (in the messages of an unreadable file or an unknown extension). Returns the
+/// file's name as shown in messages and the mesh.
+pub fn read_mesh_file(key: &str, path: &std::path::Path) -> Result<(String, Mesh), InputError> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError::new(key, format!("cannot read `{name}`: {e}")))?;
+    let mesh = if name.ends_with(".msh") {
+        read_gmsh(&text, &name)?
+    } else if name.ends_with(".vtu") {
+        read_vtu(&text, &name)?
+    } else if name.ends_with(".k") || name.ends_with(".key") || name.ends_with(".dyn") {
+        read_lsdyna(&text, &name)?
+    } else {
+        return Err(InputError::new(
+            key,
+            format!(
+                "`{name}`: expected a Gmsh `.msh`, VTK `.vtu` or LS-DYNA `.k`/`.key`/`.dyn` file"
+            ),
+        ));
+    };
+    mesh.check().map_err(|r| InputError::new(name.clone(), r))?;
+    Ok((name, mesh))
 }

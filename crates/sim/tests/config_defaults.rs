@@ -5,7 +5,7 @@
 //! grid to 32^3 cells, `--set fsi.coupling.sides="inner"` the penalty factor to 0.1).
 
 use paradyn_sim::config::{load, ConfigSource};
-use paradyn_sim::setup::Config;
+use paradyn_sim::Config;
 use toml::Value;
 
 /// Every leaf of `t` (arrays are leaves) as `(dotted path, value)`.

@@ -13,10 +13,12 @@ use paradyn_planning::{
 use paradyn_record::mcap::foxglove::{self, Log, LogLevel, Time};
 use paradyn_record::mcap::{ns_from_secs, schema_for_numbers, ChannelId, McapRecorder};
 use paradyn_record::plot::{scatter_plot, Ellipse, ScatterPlot, Series};
+use serde::Serialize;
 use serde_json::json;
 
-use crate::drop::{write_flight_tables, FlightChannels};
-use crate::setup::{read_flight_inputs, Config};
+use crate::flight_out::{write_flight_tables, FlightChannels};
+use crate::params::Config;
+use crate::setup::read_flight_inputs;
 use crate::{Loaded, RunContext, Scenario, SimError};
 
 /// `status` codes of `/dispersion/landing`.
@@ -64,10 +66,43 @@ fn fail(ctx: &RunContext, mut rec: McapRecorder, log: ChannelId, e: PlanningErro
     planning_error(e)
 }
 
+/// `summary.json` of `paradyn carp` (docs/outputs.md).
+#[derive(Debug, Clone, Serialize)]
+pub struct CarpRunSummary {
+    /// The release point and its drift.
+    #[serde(flatten)]
+    pub carp: paradyn_planning::CarpSummary,
+    /// Where the recorded flight from the release point landed, m (east, north).
+    pub recorded_flight_landing_m: Option<[f64; 2]>,
+    /// Its landing verdict.
+    pub recorded_flight_status: &'static str,
+    /// Wall time, s.
+    pub wall_time_s: f64,
+    /// Why the recorded flight failed, if it did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+/// `summary.json` of `paradyn dispersion` (docs/outputs.md).
+#[derive(Debug, Clone, Serialize)]
+pub struct DispersionRunSummary {
+    /// The landing statistics.
+    #[serde(flatten)]
+    pub dispersion: paradyn_planning::DispersionSummary,
+    /// Wall time, s.
+    pub wall_time_s: f64,
+    /// Worker threads.
+    pub threads: usize,
+}
+
 /// The CARP scenario.
 pub struct CarpScenario;
 
 impl Scenario for CarpScenario {
+    const NAME: &'static str = "carp";
+    const ABOUT: &'static str =
+        "Computed air release point: where to release so the nominal drop lands on a target.";
+    type Summary = CarpRunSummary;
     type Config = Config;
     type Prepared = DropCase;
 
@@ -81,7 +116,7 @@ impl Scenario for CarpScenario {
         case: DropCase,
         loaded: &Loaded<Config>,
         ctx: &RunContext,
-    ) -> Result<serde_json::Value, SimError> {
+    ) -> Result<CarpRunSummary, SimError> {
         let start = Instant::now();
         let params = &loaded.config.carp;
         ctx.progress.start("carp", params.max_iterations as f64);
@@ -141,13 +176,13 @@ impl Scenario for CarpScenario {
         rec.finish().map_err(out)?;
         write_flight_tables(ctx, &rows, &loaded.config.output)?;
         ctx.write_json("carp.json", &report)?;
-        let mut summary = serde_json::to_value(report.summary()).expect("serialises");
-        summary["recorded_flight_landing_m"] = json!(outcome.landing_position_m);
-        summary["recorded_flight_status"] = json!(check.status.name());
-        summary["wall_time_s"] = json!(start.elapsed().as_secs_f64());
-        if let Some(f) = &failure {
-            summary["error"] = json!(f);
-        }
+        let summary = CarpRunSummary {
+            carp: report.summary(),
+            recorded_flight_landing_m: outcome.landing_position_m,
+            recorded_flight_status: check.status.name(),
+            wall_time_s: start.elapsed().as_secs_f64(),
+            error: failure.clone(),
+        };
         ctx.write_json("summary.json", &summary)?;
         if ctx.interrupted() {
             return Err(SimError::Interrupted);
@@ -158,21 +193,21 @@ impl Scenario for CarpScenario {
         Ok(summary)
     }
 
-    fn describe(s: &serde_json::Value) -> String {
-        let f = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
+    fn describe(s: &CarpRunSummary) -> String {
+        let c = &s.carp;
         format!(
             "release at [{:.1}, {:.1}] m (east, north), {:.0} m altitude, to land on [{:.1}, {:.1}] m\ndrift {:.1} m towards {:.0} deg over {:.1} s; miss {:.3} m after {} iterations (converged: {})",
-            f("release_east_m"),
-            f("release_north_m"),
-            f("release_altitude_m"),
-            f("target_east_m"),
-            f("target_north_m"),
-            f("drift_distance_m"),
-            f("drift_bearing_deg"),
-            f("descent_time_s"),
-            f("miss_m"),
-            s["iterations"],
-            s["converged"],
+            c.release_east_m,
+            c.release_north_m,
+            c.release_altitude_m,
+            c.target_east_m,
+            c.target_north_m,
+            c.drift_distance_m,
+            c.drift_bearing_deg,
+            c.descent_time_s,
+            c.miss_m,
+            c.iterations,
+            c.converged,
         )
     }
 }
@@ -181,6 +216,9 @@ impl Scenario for CarpScenario {
 pub struct DispersionScenario;
 
 impl Scenario for DispersionScenario {
+    const NAME: &'static str = "dispersion";
+    const ABOUT: &'static str = "Monte Carlo landing dispersion (CEP, sigma ellipses).";
+    type Summary = DispersionRunSummary;
     type Config = Config;
     type Prepared = DropCase;
 
@@ -194,7 +232,7 @@ impl Scenario for DispersionScenario {
         case: DropCase,
         loaded: &Loaded<Config>,
         ctx: &RunContext,
-    ) -> Result<serde_json::Value, SimError> {
+    ) -> Result<DispersionRunSummary, SimError> {
         let start = Instant::now();
         let params = &loaded.config.dispersion;
         ctx.progress.start("runs", params.runs as f64);
@@ -389,9 +427,11 @@ impl Scenario for DispersionScenario {
             )
             .map_err(out)?;
         }
-        let mut summary = serde_json::to_value(report.summary()).expect("serialises");
-        summary["wall_time_s"] = json!(start.elapsed().as_secs_f64());
-        summary["threads"] = json!(rayon::current_num_threads());
+        let summary = DispersionRunSummary {
+            dispersion: report.summary(),
+            wall_time_s: start.elapsed().as_secs_f64(),
+            threads: rayon::current_num_threads(),
+        };
         ctx.write_json("summary.json", &summary)?;
         if report.interrupted {
             return Err(SimError::Interrupted);
@@ -404,18 +444,19 @@ impl Scenario for DispersionScenario {
         Ok(summary)
     }
 
-    fn describe(s: &serde_json::Value) -> String {
-        let f = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
+    fn describe(s: &DispersionRunSummary) -> String {
+        let d = &s.dispersion;
+        let f = |x: Option<f64>| x.unwrap_or(f64::NAN);
         format!(
             "{} runs ({} landed, {} failed): mean landing [{:.1}, {:.1}] m, CEP50 {:.2} m, CEP90 {:.2} m, in {:.2} s",
-            s["runs"],
-            s["runs_landed"],
-            s["runs_failed"],
-            f("mean_east_m"),
-            f("mean_north_m"),
-            f("cep50_m"),
-            f("cep90_m"),
-            f("wall_time_s"),
+            d.runs,
+            d.runs_landed,
+            d.runs_failed,
+            f(d.mean_east_m),
+            f(d.mean_north_m),
+            f(d.cep50_m),
+            f(d.cep90_m),
+            s.wall_time_s,
         )
     }
 }

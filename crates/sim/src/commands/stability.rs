@@ -10,9 +10,11 @@ use paradyn_record::mcap::foxglove::{self, Log, LogLevel, Time};
 use paradyn_record::mcap::{ns_from_secs, schema_for_numbers, McapRecorder};
 use paradyn_record::plot::{line_plot, Series};
 use paradyn_stability::{GustSeries, StabilityError, StabilityReport};
+use serde::Serialize;
 use serde_json::json;
 
-use crate::setup::{read_flight_inputs, Config};
+use crate::params::Config;
+use crate::setup::read_flight_inputs;
 use crate::{Loaded, RunContext, Scenario, SimError};
 
 /// The stability scenario.
@@ -67,7 +69,32 @@ fn pts(s: &GustSeries, f: impl Fn(&GustSeries, usize) -> f64) -> Vec<(f64, f64)>
         .collect()
 }
 
+/// `summary.json` of `paradyn stability` (docs/outputs.md).
+#[derive(Debug, Clone, Serialize)]
+pub struct StabilityRunSummary {
+    /// The analysis' figures.
+    #[serde(flatten)]
+    pub analysis: paradyn_stability::Summary,
+    /// Tilt of the parachute at trim, deg.
+    pub trim_parachute_tilt_deg: f64,
+    /// Tilt of the payload at trim, deg.
+    pub trim_payload_tilt_deg: f64,
+    /// Altitude of the trim, m.
+    pub trim_altitude_m: f64,
+    /// Wall time, s.
+    pub wall_time_s: f64,
+    /// Gust amplitudes, m/s.
+    pub gust_amplitudes_mps: Vec<f64>,
+    /// Peak payload pitch of the nonlinear response to each gust, deg.
+    pub gust_peak_pitch_nonlinear_deg: Vec<f64>,
+    /// Largest relative pitch difference of the linear 9DOF response to each gust.
+    pub gust_pitch_difference_9dof_rel: Vec<f64>,
+}
+
 impl Scenario for StabilityScenario {
+    const NAME: &'static str = "stability";
+    const ABOUT: &'static str = "Trim, 5DOF and 9DOF eigen-analysis, and gust response.";
+    type Summary = StabilityRunSummary;
     type Config = Config;
     type Prepared = StabilityRun;
 
@@ -103,7 +130,7 @@ impl Scenario for StabilityScenario {
         run: StabilityRun,
         loaded: &Loaded<Config>,
         ctx: &RunContext,
-    ) -> Result<serde_json::Value, SimError> {
+    ) -> Result<StabilityRunSummary, SimError> {
         let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
         let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
         rec.config_toml(&loaded.resolved_toml).map_err(out)?;
@@ -292,46 +319,40 @@ impl Scenario for StabilityScenario {
             serde_json::to_string_pretty(&report).unwrap().as_bytes(),
         )
         .map_err(out)?;
-        let mut summary = serde_json::to_value(&report.summary).expect("summary serialises");
-        summary["trim_parachute_tilt_deg"] = json!(report.trim.parachute_tilt_deg);
-        summary["trim_payload_tilt_deg"] = json!(report.trim.payload_tilt_deg);
-        summary["trim_altitude_m"] = json!(report.trim.altitude_m);
-        summary["wall_time_s"] = json!(run.wall_time_s);
-        summary["gust_amplitudes_mps"] = json!(report
-            .gust_responses
-            .iter()
-            .map(|g| g.amplitude_mps)
-            .collect::<Vec<_>>());
-        summary["gust_peak_pitch_nonlinear_deg"] = json!(report
-            .gust_responses
-            .iter()
-            .map(|g| g.comparison.peak_pitch_nonlinear_deg)
-            .collect::<Vec<_>>());
-        summary["gust_pitch_difference_9dof_rel"] = json!(report
-            .gust_responses
-            .iter()
-            .map(|g| g.comparison.max_pitch_difference_9dof_rel)
-            .collect::<Vec<_>>());
+        let gusts = |f: &dyn Fn(&paradyn_stability::GustResponse) -> f64| {
+            report.gust_responses.iter().map(f).collect::<Vec<_>>()
+        };
+        let summary = StabilityRunSummary {
+            analysis: report.summary.clone(),
+            trim_parachute_tilt_deg: report.trim.parachute_tilt_deg,
+            trim_payload_tilt_deg: report.trim.payload_tilt_deg,
+            trim_altitude_m: report.trim.altitude_m,
+            wall_time_s: run.wall_time_s,
+            gust_amplitudes_mps: gusts(&|g| g.amplitude_mps),
+            gust_peak_pitch_nonlinear_deg: gusts(&|g| g.comparison.peak_pitch_nonlinear_deg),
+            gust_pitch_difference_9dof_rel: gusts(&|g| g.comparison.max_pitch_difference_9dof_rel),
+        };
         ctx.write_json("summary.json", &summary)?;
         Ok(summary)
     }
 
-    fn describe(s: &serde_json::Value) -> String {
-        let f = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
+    fn describe(s: &StabilityRunSummary) -> String {
+        let a = &s.analysis;
+        let f = |x: Option<f64>| x.unwrap_or(f64::NAN);
         format!(
             "trim: descent {:.3} m/s, payload spin {:.3} rad/s ({:.2} rev/s); statically stable: {}; stable: {}\na_sys {:.4} 1/s (period {:.3} s, the {} mode: {:.4} 1/s linear); slowest pitch mode decay {:.4} 1/s; max eigenvalue real part {:.4} 1/s; gusts {}",
-            f("trim_descent_velocity_mps"),
-            f("trim_roll_rate_rad_s"),
-            f("trim_roll_rate_rad_s") / std::f64::consts::TAU,
-            s["statically_stable"],
-            s["stable"],
-            f("a_sys_per_s"),
-            f("a_sys_period_s"),
-            s["a_sys_mode"].as_str().unwrap_or("-"),
-            f("a_sys_mode_decay_per_s"),
-            f("slowest_pitch_decay_per_s"),
-            f("max_eigen_real_part_per_s"),
-            s["gust_status"],
+            a.trim_descent_velocity_mps,
+            a.trim_roll_rate_rad_s,
+            a.trim_roll_rate_rad_s / std::f64::consts::TAU,
+            a.statically_stable,
+            a.stable,
+            f(a.a_sys_per_s),
+            f(a.a_sys_period_s),
+            a.a_sys_mode.as_deref().unwrap_or("-"),
+            f(a.a_sys_mode_decay_per_s),
+            f(a.slowest_pitch_decay_per_s),
+            a.max_eigen_real_part_per_s,
+            serde_json::to_string(&a.gust_status).unwrap_or_default(),
         )
     }
 }

@@ -26,12 +26,12 @@
 //! over-predicts the drag (docs/fsi.md).
 
 use paradyn_canopy::CanopyMesh;
-use paradyn_core::error::check::{self, num};
+use paradyn_core::error::check::num;
 use paradyn_core::InputError;
 use paradyn_record::csv::CsvWriter;
 use paradyn_record::mcap::foxglove::LogLevel;
 use paradyn_record::plot::Series;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 /// The coupling method `coeffs` uses: the config's, else the embedded interface.
 fn coupling_method(cfg: &Config) -> paradyn_coupling::Method {
@@ -39,135 +39,77 @@ fn coupling_method(cfg: &Config) -> paradyn_coupling::Method {
         .coupling
         .method_or(paradyn_coupling::Method::Embedded)
 }
-use serde_json::json;
 
-use crate::coeffs_body::{payload_rows, Body, BodyParams, BodyTunnel};
-use crate::fsi::{FsiSystem, PayloadMode};
+mod body;
+
+use crate::fsi::FsiSystem;
 use crate::fsi_out::{FsiRecorder, FsiRow};
-use crate::setup::{read_flight_inputs, Config, FlightInputs};
+use crate::params::Config;
+use crate::params::PayloadMode;
+use crate::setup::{read_flight_inputs, FlightInputs};
 use crate::{Loaded, RunContext, Scenario, SimError};
+use body::{payload_rows, Body, BodyTunnel};
 
-/// Config section `coeffs`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct CoeffsParams {
-    /// Angles of attack, deg, each in [-90, 90], increasing. Default [0, 5, 10, 20, 30].
+/// `summary.json` of `paradyn coeffs` (docs/outputs.md): one entry per angle in each list.
+#[derive(Debug, Clone, Serialize)]
+pub struct CoeffsSummary {
+    /// Angles run.
+    pub angles: usize,
+    /// Angles of attack, deg.
     pub alpha_deg: Vec<f64>,
-    /// Speed of the system relative to the air, m/s. Default 30: the coefficients of a
-    /// bluff canopy hardly depend on the Reynolds number, and the acoustic time-step limit
-    /// makes the steady-descent speed (about 9 m/s) three times dearer per flow-through.
+    /// Drag coefficient.
+    pub cd: Vec<f64>,
+    /// Moment coefficient about O.
+    pub cm: Vec<f64>,
+    /// Lift coefficient.
+    pub cl: Vec<f64>,
+    /// Axial force coefficient.
+    pub cx: Vec<f64>,
+    /// Normal force coefficient.
+    pub cy: Vec<f64>,
+    /// The rigid body of a `coeffs.body` sweep (null for the canopy).
+    pub body: Option<BodySummary>,
+    /// Batch-means uncertainty of `cd`.
+    pub cd_uncertainty: Vec<f64>,
+    /// Batch-means uncertainty of `cm`.
+    pub cm_uncertainty: Vec<f64>,
+    /// Whether each run's coefficients settled.
+    pub settled: Vec<bool>,
+    /// Each run's averaging window, s.
+    pub averaging_window_s: Vec<[f64; 2]>,
+    /// `cd` at 0 deg (NaN if not run).
+    pub cd_alpha0: f64,
+    /// `cm` at 0 deg.
+    pub cm_alpha0: f64,
+    /// Slope of `cm` at the smallest non-negative angle, per rad.
+    pub dcm_dalpha_per_rad: f64,
+    /// That slope is negative.
+    pub statically_stable: bool,
+    /// Speed, m/s.
     pub speed_mps: f64,
-    /// Altitude, m. Default 950.
-    pub altitude_m: f64,
-    /// Longest simulated time per angle, s: a run that has not settled by then is averaged
-    /// over its last window and reported `settled = false`. Default 1.5 (six flow-through
-    /// times D0 / V).
-    pub t_end_s: f64,
-    /// Earliest start of the averaging window, s (the impulsive start's transient before it
-    /// is never averaged). Default 0.3.
-    pub average_from_s: f64,
-    /// Length of the averaging window, s. Default 0.2 (0.8 D0 of travel at 30 m/s).
-    pub window_s: f64,
-    /// Settled: the means of C_D over the last two windows differ by at most this fraction of
-    /// C_D, and those of C_m and C_L by at most this fraction of C_D. Default 0.01.
-    pub settle_tolerance: f64,
-    /// Batches of the batch-means uncertainty over the averaging window. Default 5.
-    pub batches: usize,
-    /// Largest coupled step, s. Default 1e-3.
-    pub dt_max_s: f64,
-    /// Run at this Mach number instead of the atmosphere's (`speed_mps` over its speed of
-    /// sound, 0.088 at the defaults): the ambient pressure is lowered to
-    /// `rho V^2 / (gamma M^2)` at the same density, so the dynamic pressure and the Reynolds
-    /// number stay and the acoustic time step grows with `1 / M`. In (0, 0.6]. Default none.
-    pub mach: Option<f64>,
-    /// Hold the canopy rigid in its inflated design shape (every node fixed, moving with the
-    /// system): the rigid-body procedure of the validation ladder, which separates the
-    /// fluid's and the coupling's part of the drag from the fabric's deformation. Default
-    /// false (the flexible canopy).
+    /// The coupling method.
+    pub coupling_method: paradyn_coupling::Method,
+    /// The canopy was held rigid.
     pub rigid: bool,
-    /// A rigid body instead of the canopy (`{ mesh = "FILE", reference_area_m2 = A,
-    /// reference_length_m = L }`): the same procedure on the mesh's triangles, held rigid,
-    /// the moment about the mesh origin; writes `payload-coefficients.csv`
-    /// ([`crate::coeffs_body`]). Default none (the canopy).
-    pub body: Option<BodyParams>,
+    /// Mach number of the runs.
+    pub mach: f64,
+    /// Wall time, s.
+    pub wall_time_s: f64,
+    /// A run diverged.
+    pub diverged: bool,
 }
 
-impl Default for CoeffsParams {
-    fn default() -> Self {
-        Self {
-            alpha_deg: vec![0.0, 5.0, 10.0, 20.0, 30.0],
-            speed_mps: 30.0,
-            altitude_m: 950.0,
-            t_end_s: 1.5,
-            average_from_s: 0.3,
-            window_s: 0.2,
-            settle_tolerance: 0.01,
-            batches: 5,
-            dt_max_s: 1e-3,
-            mach: None,
-            rigid: false,
-            body: None,
-        }
-    }
-}
-
-impl CoeffsParams {
-    /// Check every key; errors name `coeffs.<key>`.
-    pub fn validate(&self) -> Result<(), InputError> {
-        let w = |e: InputError| e.within("coeffs");
-        if self.alpha_deg.is_empty() {
-            return Err(InputError::new(
-                "coeffs.alpha_deg",
-                "needs at least one angle",
-            ));
-        }
-        for (i, a) in self.alpha_deg.iter().enumerate() {
-            check::in_range(&format!("alpha_deg[{i}]"), *a, -90.0, 90.0).map_err(w)?;
-            if i > 0 && self.alpha_deg[i - 1].partial_cmp(a) != Some(std::cmp::Ordering::Less) {
-                return Err(InputError::new(
-                    "coeffs.alpha_deg",
-                    format!("must increase; entry {i} ({a}) does not"),
-                ));
-            }
-        }
-        check::in_range("speed_mps", self.speed_mps, 0.1, 150.0).map_err(w)?;
-        check::in_range("altitude_m", self.altitude_m, 0.0, 30_000.0).map_err(w)?;
-        check::in_range("t_end_s", self.t_end_s, 1e-4, 60.0).map_err(w)?;
-        check::in_range("dt_max_s", self.dt_max_s, 1e-7, 0.1).map_err(w)?;
-        if !(self.average_from_s >= 0.0 && self.average_from_s < self.t_end_s) {
-            return Err(InputError::new(
-                "coeffs.average_from_s",
-                format!(
-                    "must be in [0, t_end_s = {}), got {}",
-                    self.t_end_s, self.average_from_s
-                ),
-            ));
-        }
-        let span = self.t_end_s - self.average_from_s;
-        if !(self.window_s > 0.0 && self.window_s <= span * (1.0 + 1e-9)) {
-            return Err(InputError::new(
-                "coeffs.window_s",
-                format!(
-                    "must be in (0, t_end_s - average_from_s = {span}], got {}",
-                    self.window_s
-                ),
-            ));
-        }
-        check::in_range("settle_tolerance", self.settle_tolerance, 0.0, 1.0).map_err(w)?;
-        if let Some(m) = self.mach {
-            check::in_range("mach", m, 1e-3, 0.6).map_err(w)?;
-        }
-        if let Some(b) = &self.body {
-            b.validate()?;
-        }
-        if !(2..=1000).contains(&self.batches) {
-            return Err(InputError::new(
-                "coeffs.batches",
-                format!("must be within [2, 1000], got {}", self.batches),
-            ));
-        }
-        Ok(())
-    }
+/// The body of a `coeffs.body` sweep.
+#[derive(Debug, Clone, Serialize)]
+pub struct BodySummary {
+    /// The mesh file.
+    pub mesh: String,
+    /// Its triangles.
+    pub triangles: usize,
+    /// Reference area, m^2.
+    pub reference_area_m2: f64,
+    /// Reference length, m.
+    pub reference_length_m: f64,
 }
 
 /// The coefficient scenario.
@@ -566,6 +508,10 @@ pub fn flight_table_rows(results: &[AngleResult]) -> Vec<(f64, f64, f64)> {
 }
 
 impl Scenario for CoeffsScenario {
+    const NAME: &'static str = "coeffs";
+    const ABOUT: &'static str =
+        "Canopy drag and moment coefficients against angle of attack from coupled runs.";
+    type Summary = CoeffsSummary;
     type Config = Config;
     type Prepared = CoeffsRun;
 
@@ -594,7 +540,7 @@ impl Scenario for CoeffsScenario {
         run: CoeffsRun,
         loaded: &Loaded<Config>,
         ctx: &RunContext,
-    ) -> Result<serde_json::Value, SimError> {
+    ) -> Result<CoeffsSummary, SimError> {
         let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
         let cfg = &loaded.config;
         let cp = &cfg.coeffs;
@@ -760,39 +706,43 @@ impl Scenario for CoeffsScenario {
             .find(|w| w[0].alpha_deg >= 0.0)
             .map(|w| (w[1].cm - w[0].cm) / (w[1].alpha_deg - w[0].alpha_deg).to_radians());
         let zero = results.iter().find(|r| r.alpha_deg == 0.0);
-        let summary = json!({
-            "angles": results.len(),
-            "alpha_deg": results.iter().map(|r| r.alpha_deg).collect::<Vec<_>>(),
-            "cd": results.iter().map(|r| r.cd).collect::<Vec<_>>(),
-            "cm": results.iter().map(|r| r.cm).collect::<Vec<_>>(),
-            "cl": results.iter().map(|r| r.cl).collect::<Vec<_>>(),
-            "cx": results.iter().map(|r| r.cx).collect::<Vec<_>>(),
-            "cy": results.iter().map(|r| r.cy).collect::<Vec<_>>(),
-            "body": body.map(|b| json!({
-                "mesh": b.source,
-                "triangles": b.mesh.triangles.len(),
-                "reference_area_m2": b.reference_area_m2,
-                "reference_length_m": b.reference_length_m,
-            })),
-            "cd_uncertainty": results.iter().map(|r| r.cd_uncertainty).collect::<Vec<_>>(),
-            "cm_uncertainty": results.iter().map(|r| r.cm_uncertainty).collect::<Vec<_>>(),
-            "settled": results.iter().map(|r| r.settled).collect::<Vec<_>>(),
-            "averaging_window_s": results.iter().map(|r| [r.window_start_s, r.window_end_s]).collect::<Vec<_>>(),
-            "cd_alpha0": zero.map_or(f64::NAN, |r| r.cd),
-            "cm_alpha0": zero.map_or(f64::NAN, |r| r.cm),
-            "dcm_dalpha_per_rad": slope.unwrap_or(f64::NAN),
-            "statically_stable": slope.is_some_and(|s| s < 0.0),
-            "speed_mps": cp.speed_mps,
-            "coupling_method": coupling_method(cfg),
-            "rigid": cp.rigid,
-            "mach": cp.mach.unwrap_or_else(|| {
+        let col = |f: &dyn Fn(&AngleResult) -> f64| results.iter().map(f).collect::<Vec<_>>();
+        let summary = CoeffsSummary {
+            angles: results.len(),
+            alpha_deg: col(&|r| r.alpha_deg),
+            cd: col(&|r| r.cd),
+            cm: col(&|r| r.cm),
+            cl: col(&|r| r.cl),
+            cx: col(&|r| r.cx),
+            cy: col(&|r| r.cy),
+            body: body.map(|b| BodySummary {
+                mesh: b.source.clone(),
+                triangles: b.mesh.triangles.len(),
+                reference_area_m2: b.reference_area_m2,
+                reference_length_m: b.reference_length_m,
+            }),
+            cd_uncertainty: col(&|r| r.cd_uncertainty),
+            cm_uncertainty: col(&|r| r.cm_uncertainty),
+            settled: results.iter().map(|r| r.settled).collect(),
+            averaging_window_s: results
+                .iter()
+                .map(|r| [r.window_start_s, r.window_end_s])
+                .collect(),
+            cd_alpha0: zero.map_or(f64::NAN, |r| r.cd),
+            cm_alpha0: zero.map_or(f64::NAN, |r| r.cm),
+            dcm_dalpha_per_rad: slope.unwrap_or(f64::NAN),
+            statically_stable: slope.is_some_and(|s| s < 0.0),
+            speed_mps: cp.speed_mps,
+            coupling_method: coupling_method(cfg),
+            rigid: cp.rigid,
+            mach: cp.mach.unwrap_or_else(|| {
                 let a = crate::fsi::ambient_at(cp.altitude_m, [0.0; 3]);
                 let p = cfg.fsi.ambient_pressure_pa.unwrap_or(a.p);
                 cp.speed_mps / (cfg.fsi.fluid.gamma * p / a.rho).sqrt()
             }),
-            "wall_time_s": start.elapsed().as_secs_f64(),
-            "diverged": matches!(failure, Some(SimError::Diverged(_))),
-        });
+            wall_time_s: start.elapsed().as_secs_f64(),
+            diverged: matches!(failure, Some(SimError::Diverged(_))),
+        };
         ctx.write_json("summary.json", &summary)?;
         match failure {
             Some(e) => Err(e),
@@ -800,30 +750,20 @@ impl Scenario for CoeffsScenario {
         }
     }
 
-    fn describe(s: &serde_json::Value) -> String {
+    fn describe(s: &CoeffsSummary) -> String {
         let mut t = format!(
             "canopy coefficients at {} angles ({:.0} s):\n",
-            s["angles"],
-            s["wall_time_s"].as_f64().unwrap_or(f64::NAN)
+            s.angles, s.wall_time_s
         );
-        if let (Some(a), Some(cd), Some(cm)) = (
-            s["alpha_deg"].as_array(),
-            s["cd"].as_array(),
-            s["cm"].as_array(),
-        ) {
-            for i in 0..a.len() {
-                t.push_str(&format!(
-                    "  alpha {:>6.1} deg: C_D {:.4}, C_m {:+.4}\n",
-                    a[i].as_f64().unwrap_or(f64::NAN),
-                    cd[i].as_f64().unwrap_or(f64::NAN),
-                    cm[i].as_f64().unwrap_or(f64::NAN)
-                ));
-            }
+        for ((a, cd), cm) in s.alpha_deg.iter().zip(&s.cd).zip(&s.cm) {
+            t.push_str(&format!(
+                "  alpha {a:>6.1} deg: C_D {cd:.4}, C_m {cm:+.4}\n"
+            ));
         }
         t.push_str(&format!(
             "dC_m/dalpha {:.3} /rad: {}",
-            s["dcm_dalpha_per_rad"].as_f64().unwrap_or(f64::NAN),
-            if s["statically_stable"].as_bool().unwrap_or(false) {
+            s.dcm_dalpha_per_rad,
+            if s.statically_stable {
                 "statically stable"
             } else {
                 "not statically stable"

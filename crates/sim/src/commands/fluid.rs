@@ -4,104 +4,16 @@
 //! series, `run.mcap` (`/fluid/diagnostics`, `/log`, config metadata).
 
 use paradyn_core::InputError;
-use paradyn_fluid::{cell_fields, lineout, Flow, Fluid, Params, Problem, ProblemConfig, Setup};
+use paradyn_fluid::{lineout, Flow, Problem, Setup};
 use paradyn_record::mcap::foxglove::{self, Log, LogLevel, Time};
 use paradyn_record::mcap::{ns_from_secs, schema_from_example, McapRecorder};
 use paradyn_record::plot::Series;
-use paradyn_record::vtk::{
-    write_vti, write_vtr, DataArray, Encoding, ImageGrid, PvdSeries, RectilinearGrid,
-};
-use serde::{Deserialize, Serialize};
-use serde_json::json;
+use paradyn_record::vtk::PvdSeries;
+use serde::Serialize;
 
-use crate::{Loaded, RunContext, Scenario, SimError, Validate};
-
-/// The built-in default problem: Sod's shock tube along x.
-const DEFAULT_PROBLEM: &str = include_str!("../../../solver-configs/verification/sod-x.toml");
-
-/// Configuration of `paradyn fluid`: `[fluid]`, `[problem]` and optional `[output]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FluidConfig {
-    /// Solver parameters.
-    #[serde(default)]
-    pub fluid: Params,
-    /// The verification problem.
-    #[serde(default = "default_problem")]
-    pub problem: Problem,
-    /// Snapshots and record throttling.
-    #[serde(default)]
-    pub output: FluidOutput,
-}
-
-fn default_config() -> ProblemConfig {
-    toml::from_str(DEFAULT_PROBLEM).expect("the built-in Sod problem parses")
-}
-
-fn default_problem() -> Problem {
-    default_config().problem
-}
-
-impl Default for FluidConfig {
-    fn default() -> Self {
-        let c = default_config();
-        Self {
-            fluid: c.fluid,
-            problem: c.problem,
-            output: FluidOutput::default(),
-        }
-    }
-}
-
-/// Section `output` of a fluid run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct FluidOutput {
-    /// VTK snapshots over the run (first and last included); 0 writes none. Default 5.
-    pub vtk_snapshots: usize,
-    /// Record diagnostics to MCAP every n steps. Default 1.
-    pub mcap_every_steps: usize,
-    /// Plots: a Riemann problem's lineout against the exact solution
-    /// (`lineout_{rho,u,p}.png`, not with `grid_velocity_mps`). Default true.
-    pub plots: bool,
-}
-
-impl Default for FluidOutput {
-    fn default() -> Self {
-        Self {
-            vtk_snapshots: 5,
-            mcap_every_steps: 1,
-            plots: true,
-        }
-    }
-}
-
-impl Validate for FluidConfig {
-    fn validate(&self) -> Result<(), InputError> {
-        let pc = ProblemConfig {
-            fluid: self.fluid.clone(),
-            problem: self.problem.clone(),
-        };
-        pc.validate()?;
-        crate::setup::check_memory(
-            "fluid.cells",
-            (self.fluid.cell_count() * paradyn_fluid::params::BYTES_PER_CELL_ESTIMATE as f64)
-                as u64,
-        )?;
-        crate::setup::check_snapshots(
-            "output.vtk_snapshots",
-            self.output.vtk_snapshots,
-            Some(self.fluid.cell_count()),
-        )?;
-        if self.output.mcap_every_steps == 0 {
-            return Err(InputError::new(
-                "output.mcap_every_steps",
-                "must be at least 1",
-            ));
-        }
-        Ok(())
-    }
-}
+use crate::params::FluidConfig;
+use crate::snapshots::{snapshot_due, write_snapshot};
+use crate::{Loaded, RunContext, Scenario, SimError};
 
 /// `/fluid/diagnostics`.
 #[derive(Debug, Clone, Copy, Default, Serialize)]
@@ -114,76 +26,47 @@ struct DiagMsg {
     min_p: f64,
 }
 
+/// `summary.json` of `paradyn fluid` (docs/outputs.md).
+#[derive(Debug, Clone, Serialize)]
+pub struct FluidSummary {
+    /// `problem.kind`.
+    pub problem: &'static str,
+    /// Cells of the grid.
+    pub cells: usize,
+    /// Cells per axis.
+    pub dims: [usize; 3],
+    /// Steps taken.
+    pub steps: usize,
+    /// Final time, s.
+    pub t_end_s: f64,
+    /// Wall time of the stepping, s.
+    pub wall_time_s: f64,
+    /// Cell updates per second.
+    pub cell_updates_per_s: f64,
+    /// Worker threads.
+    pub threads: usize,
+    /// `(M_end - M_0) / M_0`.
+    pub mass_drift_rel: f64,
+    /// `(E_end - E_0) / E_0`.
+    pub energy_drift_rel: f64,
+    /// Smallest density over the run, kg/m^3.
+    pub min_density_kg_m3: f64,
+    /// Smallest pressure over the run, Pa.
+    pub min_pressure_pa: f64,
+    /// The run stopped on a faulty state.
+    pub diverged: bool,
+    /// Steps whose report was not ok.
+    pub step_problems: usize,
+}
+
 /// The fluid scenario.
 pub struct FluidScenario;
 
-/// Whether snapshot `k` of `n` (first and last included) is due at run fraction `frac`.
-pub(crate) fn snapshot_due(n: usize, k: usize, frac: f64) -> bool {
-    n > 1 && k < n - 1 && frac >= k as f64 / (n - 1) as f64
-}
-
-pub(crate) fn write_snapshot(
-    ctx: &RunContext,
-    fluid: &Fluid,
-    k: usize,
-    pvd: &mut PvdSeries,
-) -> Result<(), SimError> {
-    let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
-    let f = cell_fields(fluid.grid(), fluid.state());
-    // ImageData for a uniform grid, RectilinearGrid (its face coordinates) for a stretched one.
-    let name = format!("fluid_{k:04}.{}", if f.uniform { "vti" } else { "vtr" });
-    let vel: Vec<[f64; 3]> = f
-        .velocity
-        .chunks_exact(3)
-        .map(|c| [c[0], c[1], c[2]])
-        .collect();
-    let arrays = [
-        DataArray::scalar("density", &f.density),
-        DataArray::vector("velocity", &vel),
-        DataArray::scalar("pressure", &f.pressure),
-    ];
-    if f.uniform {
-        let grid = ImageGrid {
-            cells: f.dims,
-            origin: f.lower_corner_m,
-            spacing: f.spacing_m,
-        };
-        write_vti(
-            ctx.path("vtk").join(&name),
-            &grid,
-            &arrays,
-            &[],
-            Encoding::Base64,
-        )
-        .map_err(out)?;
-    } else {
-        let o = fluid.state().origin_m;
-        let faces: [Vec<f64>; 3] = std::array::from_fn(|d| {
-            fluid.grid().axes[d]
-                .faces
-                .iter()
-                .map(|x| o[d] + x)
-                .collect()
-        });
-        let grid = RectilinearGrid {
-            x: &faces[0],
-            y: &faces[1],
-            z: &faces[2],
-        };
-        write_vtr(
-            ctx.path("vtk").join(&name),
-            &grid,
-            &arrays,
-            &[],
-            Encoding::Base64,
-        )
-        .map_err(out)?;
-    }
-    pvd.push(fluid.state().t_s, format!("vtk/{name}"))
-        .map_err(out)
-}
-
 impl Scenario for FluidScenario {
+    const NAME: &'static str = "fluid";
+    const ABOUT: &'static str =
+        "Fluid-only verification problem (Riemann, blast, vortex, uniform stream).";
+    type Summary = FluidSummary;
     type Config = FluidConfig;
     type Prepared = Setup;
 
@@ -195,7 +78,7 @@ impl Scenario for FluidScenario {
         mut setup: Setup,
         loaded: &Loaded<FluidConfig>,
         ctx: &RunContext,
-    ) -> Result<serde_json::Value, SimError> {
+    ) -> Result<FluidSummary, SimError> {
         let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
         let cfg = &loaded.config;
         let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
@@ -305,22 +188,22 @@ impl Scenario for FluidScenario {
             &Log::new(Time::from_secs(t), level, "paradyn.fluid", msg.clone()),
         );
         rec.finish().map_err(out)?;
-        let summary = json!({
-            "problem": problem_kind(&cfg.problem),
-            "cells": report.cells,
-            "dims": report.dims,
-            "steps": report.steps,
-            "t_end_s": report.t_end_s,
-            "wall_time_s": report.wall_s,
-            "cell_updates_per_s": report.cell_updates_per_s,
-            "threads": rayon::current_num_threads(),
-            "mass_drift_rel": report.mass_drift_rel,
-            "energy_drift_rel": report.energy_drift_rel,
-            "min_density_kg_m3": report.min_rho,
-            "min_pressure_pa": report.min_p,
-            "diverged": report.diverged,
-            "step_problems": report.problems.len(),
-        });
+        let summary = FluidSummary {
+            problem: problem_kind(&cfg.problem),
+            cells: report.cells,
+            dims: report.dims,
+            steps: report.steps,
+            t_end_s: report.t_end_s,
+            wall_time_s: report.wall_s,
+            cell_updates_per_s: report.cell_updates_per_s,
+            threads: rayon::current_num_threads(),
+            mass_drift_rel: report.mass_drift_rel,
+            energy_drift_rel: report.energy_drift_rel,
+            min_density_kg_m3: report.min_rho,
+            min_pressure_pa: report.min_p,
+            diverged: report.diverged,
+            step_problems: report.problems.len(),
+        };
         ctx.write_json("summary.json", &summary)?;
         if report.diverged {
             Err(SimError::Diverged(msg))
@@ -331,17 +214,17 @@ impl Scenario for FluidScenario {
         }
     }
 
-    fn describe(s: &serde_json::Value) -> String {
+    fn describe(s: &FluidSummary) -> String {
         format!(
             "{} problem: {} cells, {} steps to t = {:.4e} s in {:.3} s ({:.2} M cell-updates/s)\nmass drift {:.2e}, energy drift {:.2e}",
-            s["problem"].as_str().unwrap_or("?"),
-            s["cells"],
-            s["steps"],
-            s["t_end_s"].as_f64().unwrap_or(f64::NAN),
-            s["wall_time_s"].as_f64().unwrap_or(f64::NAN),
-            s["cell_updates_per_s"].as_f64().unwrap_or(0.0) / 1e6,
-            s["mass_drift_rel"].as_f64().unwrap_or(f64::NAN),
-            s["energy_drift_rel"].as_f64().unwrap_or(f64::NAN),
+            s.problem,
+            s.cells,
+            s.steps,
+            s.t_end_s,
+            s.wall_time_s,
+            s.cell_updates_per_s / 1e6,
+            s.mass_drift_rel,
+            s.energy_drift_rel,
         )
     }
 }

@@ -19,38 +19,12 @@
 //! - `C_m = M_y / (q A L)` about the mesh origin, positive increasing alpha.
 
 use paradyn_canopy::{Loads, Mesh, State};
-use paradyn_core::error::check;
 use paradyn_core::InputError;
 use paradyn_coupling::{Embedded, NodeGeometry, Points};
 use paradyn_fluid::Fluid;
-use serde::{Deserialize, Serialize};
 
-use crate::fsi::FsiParams;
 use crate::fsi_out::FsiRow;
-
-/// Config section `coeffs.body`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BodyParams {
-    /// Surface mesh: Gmsh `.msh` (4.x ASCII), VTK `.vtu` (ASCII) or LS-DYNA `.k`/`.key`/
-    /// `.dyn`. Its triangles are the body (closed or open); line elements are ignored.
-    /// Relative to the config file's directory. Required.
-    pub mesh: String,
-    /// Reference area of the coefficients, m^2 (e.g. `pi d^2 / 4` of a payload). Required.
-    pub reference_area_m2: f64,
-    /// Reference length of the moment coefficient, m (e.g. a payload's diameter). Required.
-    pub reference_length_m: f64,
-}
-
-impl BodyParams {
-    /// Check the numbers; errors name `coeffs.body.<key>`.
-    pub fn validate(&self) -> Result<(), InputError> {
-        let w = |e: InputError| e.within("body").within("coeffs");
-        check::in_range("reference_area_m2", self.reference_area_m2, 1e-8, 1e6).map_err(w)?;
-        check::in_range("reference_length_m", self.reference_length_m, 1e-4, 1e3).map_err(w)?;
-        Ok(())
-    }
-}
+use crate::params::{BodyParams, FsiParams};
 
 /// A body read and checked: its triangles (no segments) and references.
 #[derive(Debug, Clone)]
@@ -74,7 +48,7 @@ impl Body {
     ) -> Result<Self, InputError> {
         p.validate()?;
         let (source, mut mesh) =
-            crate::mesh_cmd::read_mesh_file("coeffs.body.mesh", &resolve(&p.mesh))?;
+            crate::setup::read_mesh_file("coeffs.body.mesh", &resolve(&p.mesh))?;
         mesh.segments.clear();
         mesh.segment_part.clear();
         if mesh.triangles.is_empty() {
@@ -317,8 +291,8 @@ impl BodyTunnel {
 
 /// The rows `(alpha_deg, C_x, C_y, C_m)` of a payload table from the body's force
 /// coefficients: `C_x` along the travel at `alpha = 0` (even), `C_y` and `C_m` odd.
-pub fn payload_rows(results: &[crate::coeffs_cmd::AngleResult]) -> Vec<[f64; 4]> {
-    crate::coeffs_cmd::mirror_rows(results, |r| [r.cx, r.cy, r.cm], [false, true, true])
+pub fn payload_rows(results: &[super::AngleResult]) -> Vec<[f64; 4]> {
+    super::mirror_rows(results, |r| [r.cx, r.cy, r.cm], [false, true, true])
         .into_iter()
         .map(|(a, c)| [a, c[0], c[1], c[2]])
         .collect()

@@ -8,8 +8,8 @@
 
 use super::*;
 use crate::fsi::{FsiStep, FsiSystem};
+use crate::fsi_loop::{LoopState, StepHook};
 use crate::fsi_out::{FsiRecorder, FsiRow};
-use crate::inflate_cmd::{LoopState, StepHook};
 
 /// A trajectory row of the coupled phase: O's kinematics and the loads from the coupled row,
 /// the parachute's attitude and rates from the canopy ([`crate::fsi::FsiSystem::parachute_attitude`],
@@ -159,11 +159,50 @@ pub(super) struct CoupledCheckpoint {
     rows: Vec<Row>,
 }
 
+/// The figures of a coupled (`hybrid` or `fsi`) drop in its summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct CoupledSummary {
+    /// `hybrid` or `fsi`.
+    pub fidelity: &'static str,
+    /// `penalty` or `embedded`.
+    pub coupling_method: &'static str,
+    /// The coupled phase, if the drop reached line stretch.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub phase: Option<CoupledPhase>,
+    /// The coupled phase diverged.
+    pub diverged: bool,
+}
+
+/// The coupled phase of a drop.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct CoupledPhase {
+    /// Start (line stretch), s.
+    pub fsi_start_time_s: f64,
+    /// End (hand-off or landing), s.
+    pub fsi_end_time_s: f64,
+    /// Coupled steps.
+    pub fsi_coupled_steps: usize,
+    /// Fill time from line stretch, s.
+    pub fsi_fill_time_s: f64,
+    /// The same, under the table model's name.
+    pub inflation_time_s: f64,
+    /// Peak line force of the coupled phase, N.
+    pub peak_opening_force_n: f64,
+    /// The same.
+    pub fsi_peak_line_force_n: f64,
+    /// Wall time of the coupled phase, s.
+    pub fsi_wall_time_s: f64,
+    /// `hybrid`: the hand-off to the table model, s (null: none).
+    pub handoff_time_s: Option<f64>,
+    /// `hybrid`: the drag coefficient was steady at the hand-off (null: no hand-off).
+    pub handoff_steady: Option<bool>,
+}
+
 /// What a hybrid drop carries past its hand-off from the coupled phase (a checkpoint's
 /// part).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub(super) struct HandedOff {
-    /// The coupled phase's summary keys, a JSON object.
+    /// The coupled phase's figures ([`CoupledPhase`] as JSON).
     fsi_summary: String,
     /// The largest line force up to the hand-off, N, and its time, s.
     peak_n: f64,
@@ -313,7 +352,7 @@ fn coupled_system(
         o.into(),
         v.into(),
         cfg.wind.constant_mps(),
-        crate::fsi::PayloadMode::Free,
+        crate::params::PayloadMode::Free,
         &[],
         &s1.q_parachute(),
     )?;
@@ -338,7 +377,7 @@ pub(super) fn run_fsi_drop(
     inputs: FlightInputs,
     loaded: &Loaded<Config>,
     ctx: &RunContext,
-) -> Result<serde_json::Value, SimError> {
+) -> Result<DropSummary, SimError> {
     use paradyn_flight::simulate_from;
     let cfg = &loaded.config;
     let fidelity = cfg.flight.fidelity;
@@ -412,7 +451,7 @@ pub(super) fn run_fsi_drop(
     }
     ck.release_only = false;
     let at_line_stretch = obs.at_line_stretch || resumed.is_some();
-    let mut fsi_summary = serde_json::Map::new();
+    let mut phase: Option<CoupledPhase> = None;
     let mut failure: Option<String> = None;
     let mut fault_checkpoint_t: Option<f64> = None;
     let mut outcome = o1.clone();
@@ -434,7 +473,7 @@ pub(super) fn run_fsi_drop(
             c.handed_off.expect("handed off"),
             c.integration.expect("an integration after the hand-off"),
         );
-        fsi_summary = serde_json::from_str(&h.fsi_summary)
+        phase = serde_json::from_str(&h.fsi_summary)
             .map_err(|e| SimError::Output(format!("checkpoint: {e}")))?;
         resumed_log(&ch, &mut rec, integ.state.t);
         after = Some((h, AfterHandoff::Resumed(Box::new(integ))));
@@ -506,7 +545,7 @@ pub(super) fn run_fsi_drop(
         };
         hook.flight_rows = std::mem::take(&mut obs.rows);
         hook.observed = obs.n;
-        let run = crate::inflate_cmd::run_inflation(
+        let run = crate::fsi_loop::run_inflation(
             &mut sys,
             &cfg.fsi,
             cap,
@@ -538,16 +577,20 @@ pub(super) fn run_fsi_drop(
         obs.rows = flight_rows;
         obs.rows.extend(coupled_rows);
         let rho = sys.fluid.ambient().rho;
-        let fig = crate::inflate_cmd::inflation_figures(&run.rows, rho);
+        let fig = crate::fsi_loop::inflation_figures(&run.rows, rho);
         let t2 = s1.t + sys.time_s();
-        fsi_summary.insert("fsi_start_time_s".into(), json!(s1.t));
-        fsi_summary.insert("fsi_end_time_s".into(), json!(t2));
-        fsi_summary.insert("fsi_coupled_steps".into(), json!(run.steps));
-        fsi_summary.insert("fsi_fill_time_s".into(), json!(fig.fill_time_s - s1.t));
-        fsi_summary.insert("inflation_time_s".into(), json!(fig.fill_time_s - s1.t));
-        fsi_summary.insert("peak_opening_force_n".into(), json!(fig.peak_line_force_n));
-        fsi_summary.insert("fsi_peak_line_force_n".into(), json!(fig.peak_line_force_n));
-        fsi_summary.insert("fsi_wall_time_s".into(), json!(run.wall));
+        let p = phase.insert(CoupledPhase {
+            fsi_start_time_s: s1.t,
+            fsi_end_time_s: t2,
+            fsi_coupled_steps: run.steps,
+            fsi_fill_time_s: fig.fill_time_s - s1.t,
+            inflation_time_s: fig.fill_time_s - s1.t,
+            peak_opening_force_n: fig.peak_line_force_n,
+            fsi_peak_line_force_n: fig.peak_line_force_n,
+            fsi_wall_time_s: run.wall,
+            handoff_time_s: None,
+            handoff_steady: None,
+        });
         failure = run.failure.clone();
         let peak = fig.peak_line_force_n.max(o1.max_line_force_n);
         let peak_t = if fig.peak_line_force_n >= o1.max_line_force_n {
@@ -558,8 +601,8 @@ pub(super) fn run_fsi_drop(
         let s2 = flight_state_of(t2, &sys, &q_ls);
         if failure.is_none() && !run.interrupted && fidelity == Fidelity::Hybrid {
             // 3. Hand over to the 9DOF table model, fully inflated, from the coupled state.
-            fsi_summary.insert("handoff_time_s".into(), json!(t2));
-            fsi_summary.insert("handoff_steady".into(), json!(steady));
+            p.handoff_time_s = Some(t2);
+            p.handoff_steady = Some(steady);
             ch.log(
                 &mut rec,
                 t2,
@@ -576,14 +619,13 @@ pub(super) fn run_fsi_drop(
             let mut s2 = s2;
             s2.line_stretch_time_s = Some(t2 - inputs.flight.inflation.fill_time_s);
             let h = HandedOff {
-                fsi_summary: serde_json::Value::Object(fsi_summary.clone()).to_string(),
+                fsi_summary: serde_json::to_string(&*p).expect("numbers serialise"),
                 peak_n: peak,
                 peak_t_s: peak_t,
             };
             after = Some((h, AfterHandoff::Fresh(s2)));
         } else if failure.is_none() && !run.interrupted {
             // fsi: the coupled phase was the rest of the flight.
-            fsi_summary.insert("handoff_time_s".into(), json!(null));
             let landed = landed_at.is_some();
             outcome = Outcome {
                 reason: if landed {
@@ -652,15 +694,14 @@ pub(super) fn run_fsi_drop(
         }
     }
     let wall = start.elapsed().as_secs_f64();
-    let mut summary = flight_summary(&inputs, &outcome, wall);
     let check = classify(&outcome, &model, &LandingBounds::default());
-    add_landing_check(&mut summary, &check);
-    if let serde_json::Value::Object(m) = &mut summary {
-        m.insert("fidelity".into(), json!(name));
-        m.insert("coupling_method".into(), json!(name_of(cfg)));
-        m.extend(fsi_summary);
-        m.insert("diverged".into(), json!(failure.is_some()));
-    }
+    let mut summary = DropSummary::of(FlightSummary::of(&inputs, &outcome, wall), &check);
+    summary.coupled = Some(CoupledSummary {
+        fidelity: name,
+        coupling_method: name_of(cfg),
+        phase,
+        diverged: failure.is_some(),
+    });
     let mut rows = obs.rows;
     let t_last = rows.last().map_or(0.0, |r| r.t_s);
     let (level, mut msg, failed) = match &failure {
