@@ -638,202 +638,387 @@ pub fn simulate_resumed<L: LoadModel, F: FnMut(&Sample) -> Control>(
     mut observer: F,
 ) -> Outcome {
     let observer = &mut observer;
-    let ip = settings.integrator;
     let mut st = Stepper {
         model,
         evals: run.evals,
     };
-    let t_end = settings.max_time_s;
-    let sdt = settings.sample_dt_s;
-    let ls_speed = model.line_stretch_speed;
     let mut k1 = [0.0; N];
     k1.copy_from_slice(&run.k1);
     if run.fresh {
-        run.fresh = false;
-        if !run.state.is_finite() {
-            run.out.reason = StopReason::NonFinite { t_s: run.state.t };
-            return finish(run, st.evals);
-        }
-        // Samples stay on the grid of multiples of sample_dt when the run starts late (after
-        // a deployment phase or a coupled opening); the first is the initial state.
-        run.n_sample = 1u64.max((run.state.t / sdt * (1.0 + 1e-12)).floor() as u64 + 1);
-        if run.report(model, observer, true) == Control::Stop {
-            run.out.reason = StopReason::Stopped;
+        if let Some(reason) = run.begin(model, settings.sample_dt_s, observer) {
+            run.out.reason = reason;
             return finish(run, st.evals);
         }
     }
-    loop {
-        let s = run.state;
-        let out = &mut run.out;
-        if s.t >= t_end - 1e-12 {
-            out.reason = StopReason::MaxTime;
-            break;
+    run.out.reason = loop {
+        if let Some(reason) = run.advance(&mut st, settings, &mut k1, observer) {
+            break reason;
         }
-        if !run.k1_valid {
-            let f = st.f(s.t, &s.y, s.line_stretch_time_s, &mut k1);
-            if f > out.max_line_force_n {
-                out.max_line_force_n = f;
-                out.max_line_force_time_s = s.t;
-            }
-        }
-        run.k1_valid = false;
-        // End of this step: clipped to the next sample, breakpoints and max time.
-        let h = run.h;
-        let tol = 1e-9 * h.max(1e-6);
-        let mut te = s.t + h;
-        let mut clipped = false;
-        let clip = |tb: f64, te: &mut f64, clipped: &mut bool| {
-            if tb > s.t + tol && *te >= tb - tol {
-                *te = tb;
-                *clipped = true;
-            }
-        };
-        clip(run.n_sample as f64 * sdt, &mut te, &mut clipped);
-        clip(t_end, &mut te, &mut clipped);
-        match s.line_stretch_time_s {
-            Some(tls) => clip(tls + model.fill_time(), &mut te, &mut clipped),
-            None => {
-                if let Some(tl) = model.line_stretch_time {
-                    clip(tl, &mut te, &mut clipped);
-                }
-            }
-        }
-        let hh = te - s.t;
-        let tls = s.line_stretch_time_s;
-        let (mut y_new, next_k1) = match ip.method {
-            IntegratorMethod::Rk4 => (st.rk4(s.t, &s.y, &k1, hh, tls), None),
-            IntegratorMethod::Dopri5 => {
-                let (y5, k7, err, force7) = st.dopri5(s.t, &s.y, &k1, hh, tls, &ip);
-                let fac = if err == 0.0 {
-                    5.0
-                } else {
-                    (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
-                };
-                if err > 1.0 {
-                    out.rejected_steps += 1;
-                    run.h = hh * fac.min(0.9);
-                    run.k1_valid = true; // k1 still holds f(t, y)
-                    if run.h < 1e-12 || !err.is_finite() && run.h < 1e-9 {
-                        out.reason = StopReason::NonFinite { t_s: s.t };
-                        break;
-                    }
-                    continue;
-                }
-                let mut h = if clipped {
-                    h.max(hh)
-                } else {
-                    (hh * fac).min(ip.dt_max_s)
-                };
-                h = h.min(ip.dt_max_s);
-                run.h = h;
-                let mut y5 = y5;
-                renormalize(&mut y5);
-                (y5, Some((k7, force7)))
-            }
-        };
-        if !y_new.iter().all(|v| v.is_finite()) {
-            out.reason = StopReason::NonFinite { t_s: s.t };
-            break;
-        }
-        let mut t_new = te;
-        let mut new_tls = tls;
-        let mut rhs_changed = false;
-        // Line stretch by speed: the first crossing of the joint airspeed.
-        if tls.is_none() && model.line_stretch_time.is_none() {
-            let g = |t: f64, y: &[f64; N]| model.joint_airspeed(t, y) - ls_speed;
-            if g(t_new, &y_new) >= 0.0 {
-                if g(s.t, &s.y) >= 0.0 {
-                    new_tls = Some(s.t);
-                    // Already fast at release: stretch immediately.
-                    y_new = s.y;
-                    t_new = s.t;
-                } else {
-                    let (tau, yl) = st.locate(s.t, &s.y, &k1, hh, tls, &ip, g);
-                    y_new = yl;
-                    t_new = s.t + tau;
-                    new_tls = Some(t_new);
-                }
-                rhs_changed = true;
-            }
-        } else if tls.is_none() {
-            if let Some(tl) = model.line_stretch_time {
-                if t_new >= tl - 1e-12 {
-                    t_new = t_new.max(tl);
-                    new_tls = Some(tl);
-                    rhs_changed = true;
-                }
-            }
-        }
-        // Ground impact: the payload nose at z = 0.
-        let mut landed = false;
-        if settings.stop_at_ground && model.nose_altitude(&y_new) <= 0.0 {
-            let g = |_t: f64, y: &[f64; N]| -model.nose_altitude(y);
-            let tau_max = t_new - s.t;
-            if model.nose_altitude(&s.y) <= 0.0 {
-                y_new = s.y;
-                t_new = s.t;
-            } else {
-                let (tau, yl) = st.locate(s.t, &s.y, &k1, tau_max, tls, &ip, g);
-                y_new = yl;
-                t_new = s.t + tau;
-            }
-            landed = true;
-        }
-        if t_new > s.t {
-            out.steps += 1;
-        }
-        let at_sample = (t_new - run.n_sample as f64 * sdt).abs() <= tol;
-        let mut s = s;
-        s.t = if at_sample {
-            run.n_sample as f64 * sdt
-        } else {
-            t_new
-        };
-        s.y = y_new;
-        s.line_stretch_time_s = new_tls;
-        if new_tls != tls {
-            out.line_stretch_time_s = new_tls;
-        }
-        if let Some((k7, force7)) = next_k1 {
-            if !rhs_changed && !landed && t_new == te {
-                k1 = k7;
-                run.k1_valid = true;
-                if force7 > out.max_line_force_n {
-                    out.max_line_force_n = force7;
-                    out.max_line_force_time_s = t_new;
-                }
-                // The FSAL stage is at the unnormalised y5; the difference is roundoff.
-            }
-        }
-        run.state = s;
-        if s.y[2] <= run.last_z - 0.25 || landed {
-            run.push_hist();
-        }
-        if landed {
-            let out = &mut run.out;
-            out.landed = true;
-            out.reason = StopReason::Landed;
-            out.landing_time_s = Some(s.t);
-            out.landing_position_m = Some([s.y[0], s.y[1]]);
-            let _ = run.report(model, observer, false);
-            break;
-        }
-        if at_sample {
-            run.n_sample += 1;
-            run.k1.copy_from_slice(&k1);
-            run.evals = st.evals;
-            if run.report(model, observer, true) == Control::Stop {
-                run.out.reason = StopReason::Stopped;
-                break;
-            }
-        }
-    }
+    };
     // The observer always sees the final state (max time off the sample grid, non-finite).
     let s = run.state;
     if s.t != run.last_reported && s.is_finite() && run.out.reason != StopReason::Stopped {
         let _ = run.report(model, observer, false);
     }
     finish(run, st.evals)
+}
+
+/// The end of the next step from state `s` with step size `h`: `t_e = t + h`, pulled back
+/// onto a breakpoint `t_b` (in turn the next sample `n dt_s`, `max_time_s`, then the end of
+/// inflation `t_ls + t_fill` or a fixed line-stretch time, where the right-hand side has a
+/// kink) when `t + tol < t_b <= t_e + tol`, with `tol = 1e-9 max(h, 1e-6)`.
+struct StepEnd {
+    /// End time, s.
+    te: f64,
+    /// A breakpoint moved the end.
+    clipped: bool,
+    /// The time tolerance, s (also the one that puts a step's end on a sample).
+    tol: f64,
+}
+
+impl StepEnd {
+    #[inline]
+    fn new<L: LoadModel>(model: &Model<L>, s: &State, h: f64, t_sample: f64, t_end: f64) -> Self {
+        let tol = 1e-9 * h.max(1e-6);
+        let mut end = Self {
+            te: s.t + h,
+            clipped: false,
+            tol,
+        };
+        let mut clip = |tb: f64| {
+            if tb > s.t + tol && end.te >= tb - tol {
+                end.te = tb;
+                end.clipped = true;
+            }
+        };
+        clip(t_sample);
+        clip(t_end);
+        match s.line_stretch_time_s {
+            Some(tls) => clip(tls + model.fill_time()),
+            None => {
+                if let Some(tl) = model.line_stretch_time {
+                    clip(tl);
+                }
+            }
+        }
+        end
+    }
+}
+
+/// Why an attempted step gave no new state.
+enum NoStep {
+    /// Rejected by the dopri5 error control: try again with the reduced step.
+    Retry,
+    /// The new state is non-finite, or the step size collapsed.
+    Failed,
+}
+
+/// An accepted step: the renormalised new `y` and, with dopri5, the FSAL stage
+/// `k7 = f(t + h, y5)` (at the unnormalised `y5`) with the line force there.
+type Accepted = ([f64; N], Option<([f64; N], f64)>);
+
+/// Where a step ends after its events: line stretch and ground impact.
+struct StepTo {
+    /// The state vector there.
+    y: [f64; N],
+    /// Time, s.
+    t: f64,
+    /// Line-stretch time after the step.
+    tls: Option<f64>,
+    /// Line stretch happened in the step (the right-hand side changed, so the FSAL stage is
+    /// stale).
+    rhs_changed: bool,
+    /// The payload nose reached the ground.
+    landed: bool,
+}
+
+impl<L: LoadModel> Stepper<'_, L> {
+    /// Line stretch in the step of size `hh` from `s` to `(te, y_new)`. By speed: the first
+    /// root of `g = |V_joint air| - V_ls`, located by bisection (at `s` itself when the joint
+    /// is already fast enough there); at a fixed time `t_l`: once the step reaches `t_l`.
+    #[inline]
+    fn line_stretch(
+        &mut self,
+        s: &State,
+        k1: &[f64; N],
+        hh: f64,
+        ip: &IntegratorParams,
+        y_new: [f64; N],
+        te: f64,
+    ) -> StepTo {
+        let model = self.model;
+        let tls = s.line_stretch_time_s;
+        let mut to = StepTo {
+            y: y_new,
+            t: te,
+            tls,
+            rhs_changed: false,
+            landed: false,
+        };
+        if tls.is_none() && model.line_stretch_time.is_none() {
+            let ls_speed = model.line_stretch_speed;
+            let g = |t: f64, y: &[f64; N]| model.joint_airspeed(t, y) - ls_speed;
+            if g(to.t, &to.y) >= 0.0 {
+                if g(s.t, &s.y) >= 0.0 {
+                    to.tls = Some(s.t);
+                    // Already fast at release: stretch immediately.
+                    to.y = s.y;
+                    to.t = s.t;
+                } else {
+                    let (tau, yl) = self.locate(s.t, &s.y, k1, hh, tls, ip, g);
+                    to.y = yl;
+                    to.t = s.t + tau;
+                    to.tls = Some(to.t);
+                }
+                to.rhs_changed = true;
+            }
+        } else if tls.is_none() {
+            if let Some(tl) = model.line_stretch_time {
+                if to.t >= tl - 1e-12 {
+                    to.t = to.t.max(tl);
+                    to.tls = Some(tl);
+                    to.rhs_changed = true;
+                }
+            }
+        }
+        to
+    }
+
+    /// Ground impact in the step from `s` to `to`: the first root of `g = -z_nose` (the
+    /// payload nose at z = 0), located by bisection (at `s` itself when the nose is already
+    /// at or below the ground there).
+    #[inline]
+    fn ground_impact(&mut self, s: &State, k1: &[f64; N], ip: &IntegratorParams, to: &mut StepTo) {
+        let model = self.model;
+        if model.nose_altitude(&to.y) <= 0.0 {
+            let g = |_t: f64, y: &[f64; N]| -model.nose_altitude(y);
+            let tau_max = to.t - s.t;
+            if model.nose_altitude(&s.y) <= 0.0 {
+                to.y = s.y;
+                to.t = s.t;
+            } else {
+                let (tau, yl) = self.locate(s.t, &s.y, k1, tau_max, s.line_stretch_time_s, ip, g);
+                to.y = yl;
+                to.t = s.t + tau;
+            }
+            to.landed = true;
+        }
+    }
+}
+
+impl Integration {
+    /// Start a fresh run: check the initial state, put the sample counter on the grid of
+    /// multiples of `sdt` (also when the run starts late, after a deployment phase or a coupled
+    /// opening: the next sample is `n = max(1, floor(t / sdt (1 + 1e-12)) + 1)`) and report the
+    /// initial state. Returns the stop reason when the run ends right here.
+    fn begin<L: LoadModel, F: FnMut(&Sample) -> Control>(
+        &mut self,
+        model: &Model<L>,
+        sdt: f64,
+        observer: &mut F,
+    ) -> Option<StopReason> {
+        self.fresh = false;
+        if !self.state.is_finite() {
+            return Some(StopReason::NonFinite { t_s: self.state.t });
+        }
+        self.n_sample = 1u64.max((self.state.t / sdt * (1.0 + 1e-12)).floor() as u64 + 1);
+        if self.report(model, observer, true) == Control::Stop {
+            return Some(StopReason::Stopped);
+        }
+        None
+    }
+
+    /// One pass of the loop: a step (or a rejected attempt) with its events, recorded and
+    /// reported. Returns the stop reason when the run ends.
+    #[inline]
+    fn advance<L: LoadModel, F: FnMut(&Sample) -> Control>(
+        &mut self,
+        st: &mut Stepper<L>,
+        settings: &RunSettings,
+        k1: &mut [f64; N],
+        observer: &mut F,
+    ) -> Option<StopReason> {
+        let model = st.model;
+        let ip = &settings.integrator;
+        let sdt = settings.sample_dt_s;
+        let s = self.state;
+        if s.t >= settings.max_time_s - 1e-12 {
+            return Some(StopReason::MaxTime);
+        }
+        if !self.k1_valid {
+            self.rhs_at_state(st, k1);
+        }
+        self.k1_valid = false;
+        let end = StepEnd::new(
+            model,
+            &s,
+            self.h,
+            self.n_sample as f64 * sdt,
+            settings.max_time_s,
+        );
+        let hh = end.te - s.t;
+        let (y_new, fsal) = match self.attempt(st, &s, k1, hh, end.clipped, ip) {
+            Ok(step) => step,
+            Err(NoStep::Retry) => return None,
+            Err(NoStep::Failed) => return Some(StopReason::NonFinite { t_s: s.t }),
+        };
+        let mut to = st.line_stretch(&s, k1, hh, ip, y_new, end.te);
+        if settings.stop_at_ground {
+            st.ground_impact(&s, k1, ip, &mut to);
+        }
+        let at_sample = self.accept(s, &to, &end, sdt, fsal, k1);
+        if to.landed {
+            return Some(self.land(model, observer));
+        }
+        if at_sample {
+            return self.sample(model, observer, k1, st.evals);
+        }
+        None
+    }
+
+    /// `k1 = f(t, y)` at the state (when the FSAL stage cannot be reused), counting the line
+    /// force there towards the largest.
+    #[inline]
+    fn rhs_at_state<L: LoadModel>(&mut self, st: &mut Stepper<L>, k1: &mut [f64; N]) {
+        let s = &self.state;
+        let f = st.f(s.t, &s.y, s.line_stretch_time_s, k1);
+        if f > self.out.max_line_force_n {
+            self.out.max_line_force_n = f;
+            self.out.max_line_force_time_s = s.t;
+        }
+    }
+
+    /// One step of size `hh` from `s` with the configured method. dopri5 controls the step
+    /// with the factor `fac = clamp(0.9 err^(-1/5), 0.2, 5)` (5 at `err = 0`): rejected
+    /// (`err > 1`) it retries with `h = hh min(fac, 0.9)` and fails when that falls below
+    /// 1e-12 s (1e-9 s for a non-finite error); accepted, the next step is
+    /// `min(hh fac, dt_max)`, or `min(max(h, hh), dt_max)` after a step clipped to a
+    /// breakpoint.
+    #[inline]
+    fn attempt<L: LoadModel>(
+        &mut self,
+        st: &mut Stepper<L>,
+        s: &State,
+        k1: &[f64; N],
+        hh: f64,
+        clipped: bool,
+        ip: &IntegratorParams,
+    ) -> Result<Accepted, NoStep> {
+        let tls = s.line_stretch_time_s;
+        let (y_new, fsal) = match ip.method {
+            IntegratorMethod::Rk4 => (st.rk4(s.t, &s.y, k1, hh, tls), None),
+            IntegratorMethod::Dopri5 => {
+                let (y5, k7, err, force7) = st.dopri5(s.t, &s.y, k1, hh, tls, ip);
+                let fac = if err == 0.0 {
+                    5.0
+                } else {
+                    (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+                };
+                if err > 1.0 {
+                    self.out.rejected_steps += 1;
+                    self.h = hh * fac.min(0.9);
+                    self.k1_valid = true; // k1 still holds f(t, y)
+                    return if self.h < 1e-12 || !err.is_finite() && self.h < 1e-9 {
+                        Err(NoStep::Failed)
+                    } else {
+                        Err(NoStep::Retry)
+                    };
+                }
+                let h = self.h;
+                let mut h = if clipped {
+                    h.max(hh)
+                } else {
+                    (hh * fac).min(ip.dt_max_s)
+                };
+                h = h.min(ip.dt_max_s);
+                self.h = h;
+                let mut y5 = y5;
+                renormalize(&mut y5);
+                (y5, Some((k7, force7)))
+            }
+        };
+        if !y_new.iter().all(|v| v.is_finite()) {
+            return Err(NoStep::Failed);
+        }
+        Ok((y_new, fsal))
+    }
+
+    /// Take the step from `s` to `to`: count it, put its time exactly on the sample `n dt_s`
+    /// when within `end.tol` of it, record line stretch, keep the dopri5 FSAL stage as the
+    /// next `k1` when the step ended where it was computed (no event) and add `(t, z_O)` to
+    /// the descent history every 0.25 m of drop and at landing. Returns whether the new state
+    /// is a sample.
+    #[inline]
+    fn accept(
+        &mut self,
+        s: State,
+        to: &StepTo,
+        end: &StepEnd,
+        sdt: f64,
+        fsal: Option<([f64; N], f64)>,
+        k1: &mut [f64; N],
+    ) -> bool {
+        let out = &mut self.out;
+        if to.t > s.t {
+            out.steps += 1;
+        }
+        let t_sample = self.n_sample as f64 * sdt;
+        let at_sample = (to.t - t_sample).abs() <= end.tol;
+        let mut s_new = s;
+        s_new.t = if at_sample { t_sample } else { to.t };
+        s_new.y = to.y;
+        s_new.line_stretch_time_s = to.tls;
+        if to.tls != s.line_stretch_time_s {
+            out.line_stretch_time_s = to.tls;
+        }
+        if let Some((k7, force7)) = fsal {
+            if !to.rhs_changed && !to.landed && to.t == end.te {
+                *k1 = k7;
+                self.k1_valid = true;
+                if force7 > out.max_line_force_n {
+                    out.max_line_force_n = force7;
+                    out.max_line_force_time_s = to.t;
+                }
+                // The FSAL stage is at the unnormalised y5; the difference is roundoff.
+            }
+        }
+        self.state = s_new;
+        if s_new.y[2] <= self.last_z - 0.25 || to.landed {
+            self.push_hist();
+        }
+        at_sample
+    }
+
+    /// Landed: record the impact time and point, report the final state.
+    fn land<L: LoadModel, F: FnMut(&Sample) -> Control>(
+        &mut self,
+        model: &Model<L>,
+        observer: &mut F,
+    ) -> StopReason {
+        let s = self.state;
+        let out = &mut self.out;
+        out.landed = true;
+        out.reason = StopReason::Landed;
+        out.landing_time_s = Some(s.t);
+        out.landing_position_m = Some([s.y[0], s.y[1]]);
+        let _ = self.report(model, observer, false);
+        StopReason::Landed
+    }
+
+    /// At a sample: move on to the next one, keep `k1` and the evaluation count for a
+    /// checkpoint and report (the run stops when the observer says so).
+    fn sample<L: LoadModel, F: FnMut(&Sample) -> Control>(
+        &mut self,
+        model: &Model<L>,
+        observer: &mut F,
+        k1: &[f64; N],
+        evals: u64,
+    ) -> Option<StopReason> {
+        self.n_sample += 1;
+        self.k1.copy_from_slice(k1);
+        self.evals = evals;
+        (self.report(model, observer, true) == Control::Stop).then_some(StopReason::Stopped)
+    }
 }
 
 /// The outcome of a finished loop: the steady descent from the history, the counters, the
