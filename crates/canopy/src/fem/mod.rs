@@ -299,6 +299,323 @@ impl Csr {
     }
 }
 
+/// The mesh is valid, has one warp direction per triangle and the attachment node exists.
+fn check_inputs(mesh: &Mesh, warp: &[[f64; 3]], attachment: Option<u32>) -> Result<(), InputError> {
+    mesh.check().map_err(|e| InputError::new("mesh", e))?;
+    if warp.len() != mesh.triangles.len() {
+        return Err(InputError::new(
+            "mesh",
+            "one warp direction per triangle needed",
+        ));
+    }
+    if let Some(a) = attachment {
+        if a as usize >= mesh.nodes.len() {
+            return Err(InputError::new(
+                "mesh",
+                format!("attachment node {a} out of range"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The part materials split by kind: membrane laws with their thickness and density, cable
+/// laws, each with the part ids in the same order (an element's material is its index here).
+struct MaterialTable {
+    mem_ids: Vec<u32>,
+    mem_mats: Vec<MembraneMat>,
+    /// `(thickness m, density kg/m^3)` per membrane material.
+    mem_td: Vec<(f64, f64)>,
+    cab_ids: Vec<u32>,
+    cab_mats: Vec<CableMat>,
+}
+
+impl MaterialTable {
+    fn new(mats: &PartMaterials) -> Self {
+        let mut t = Self {
+            mem_ids: Vec::new(),
+            mem_mats: Vec::new(),
+            mem_td: Vec::new(),
+            cab_ids: Vec::new(),
+            cab_mats: Vec::new(),
+        };
+        for (id, m) in &mats.parts {
+            match m {
+                PartMaterial::Membrane(mm, th, rho) => {
+                    t.mem_ids.push(*id);
+                    t.mem_mats.push(*mm);
+                    t.mem_td.push((*th, *rho));
+                }
+                PartMaterial::Cable(c) => {
+                    t.cab_ids.push(*id);
+                    t.cab_mats.push(c.clone());
+                }
+            }
+        }
+        t
+    }
+
+    /// The index of part `id` among the membrane (`membrane`) or cable materials; the error
+    /// names element `e` (a triangle or a segment) and says whether the part is of the other
+    /// kind or has no material.
+    fn index(
+        &self,
+        mats: &PartMaterials,
+        id: u32,
+        membrane: bool,
+        e: usize,
+    ) -> Result<usize, InputError> {
+        let ids = if membrane {
+            &self.mem_ids
+        } else {
+            &self.cab_ids
+        };
+        ids.iter().position(|&i| i == id).ok_or_else(|| {
+            let (what, why) = match (membrane, mats.get(id).is_some()) {
+                (true, true) => ("triangle", "is not a membrane"),
+                (false, true) => ("segment", "is not a cable"),
+                (true, false) => ("triangle", "has no material"),
+                (false, false) => ("segment", "has no material"),
+            };
+            InputError::new("mesh", format!("{what} {e}: part {id} {why}"))
+        })
+    }
+}
+
+/// Lumped nodal masses being assembled, with the mass scaling: an element whose stable step
+/// `dt` is under the target gets its density times `(target / dt)^2`; the added mass is summed.
+struct Lumped {
+    mass: Vec<f64>,
+    added_mass: f64,
+    target: Option<f64>,
+}
+
+impl Lumped {
+    /// Mass scaling of an element of stable step `dt`: the target step and the density factor
+    /// `(target / dt)^2` when `dt` is under the target.
+    fn scaling(&self, dt: f64) -> Option<(f64, f64)> {
+        self.target
+            .filter(|&tg| dt < tg)
+            .map(|tg| (tg, (tg / dt).powi(2)))
+    }
+}
+
+/// The reduction of the stable step by stiffness-proportional damping, `sqrt(1 + z^2) - z` with
+/// `z = beta c / h`.
+fn damp_factor(z: f64) -> f64 {
+    (1.0 + z * z).sqrt() - z
+}
+
+/// The triangles' element constants and material indices, and their smallest stable step.
+struct Triangles {
+    refs: Vec<TriRef>,
+    mat: Vec<u16>,
+    dt: f64,
+}
+
+/// Element constants, stable steps and lumped masses of the triangles (see the module docs).
+fn assemble_triangles(
+    mesh: &Mesh,
+    warp: &[[f64; 3]],
+    mats: &PartMaterials,
+    parts: &MaterialTable,
+    lumped: &mut Lumped,
+) -> Result<Triangles, InputError> {
+    let mut out = Triangles {
+        refs: Vec::with_capacity(mesh.triangles.len()),
+        mat: Vec::with_capacity(mesh.triangles.len()),
+        dt: f64::INFINITY,
+    };
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        let k = parts.index(mats, mesh.triangle_part[t], true, t)?;
+        let (th, rho) = parts.mem_td[k];
+        let x = [
+            mesh.nodes.get(tri[0] as usize),
+            mesh.nodes.get(tri[1] as usize),
+            mesh.nodes.get(tri[2] as usize),
+        ];
+        let r = tri_ref(x, warp[t], th)
+            .ok_or_else(|| InputError::new("mesh", format!("triangle {t} is degenerate")))?;
+        let area = r.a0t / th;
+        let lmax = (0..3)
+            .map(|e| mesh.nodes.dist(tri[e], tri[(e + 1) % 3]))
+            .fold(0.0, f64::max);
+        let h = 2.0 * area / lmax;
+        let mm = &parts.mem_mats[k];
+        let c = (mm.wave_modulus() / rho).sqrt();
+        let mut dt = h / c * damp_factor(mm.damping.time_s * c / h);
+        let mut rho_eff = rho;
+        if let Some((tg, f)) = lumped.scaling(dt) {
+            lumped.added_mass += (f - 1.0) * rho * area * th;
+            rho_eff *= f;
+            dt = tg;
+        }
+        out.dt = out.dt.min(dt);
+        for &v in tri {
+            lumped.mass[v as usize] += rho_eff * area * th / 3.0;
+        }
+        out.refs.push(r);
+        out.mat.push(k as u16);
+    }
+    Ok(out)
+}
+
+/// The segments' reference lengths, material indices and stable steps.
+struct Segments {
+    l0: Vec<f64>,
+    mat: Vec<u16>,
+    dt: Vec<f64>,
+}
+
+/// Reference lengths, stable steps and lumped masses of the two-node elements.
+fn assemble_segments(
+    mesh: &Mesh,
+    mats: &PartMaterials,
+    parts: &MaterialTable,
+    lumped: &mut Lumped,
+) -> Result<Segments, InputError> {
+    let ns = mesh.segments.len();
+    let mut out = Segments {
+        l0: Vec::with_capacity(ns),
+        mat: Vec::with_capacity(ns),
+        dt: Vec::with_capacity(ns),
+    };
+    for (s, e) in mesh.segments.iter().enumerate() {
+        let k = parts.index(mats, mesh.segment_part[s], false, s)?;
+        let l0 = mesh.nodes.dist(e[0], e[1]);
+        if l0 <= 0.0 || !l0.is_finite() {
+            return Err(InputError::new(
+                "mesh",
+                format!("segment {s} has zero length"),
+            ));
+        }
+        let cm = &parts.cab_mats[k];
+        let kmax = cm.max_stiffness();
+        let mut mpl = cm.mass_per_length;
+        let c = (kmax / mpl).sqrt();
+        let beta = if kmax > 0.0 { cm.damping / kmax } else { 0.0 };
+        let mut dt = l0 / c * damp_factor(beta * c / l0);
+        if let Some((tg, f)) = lumped.scaling(dt) {
+            lumped.added_mass += (f - 1.0) * mpl * l0;
+            mpl *= f;
+            dt = tg;
+        }
+        lumped.mass[e[0] as usize] += 0.5 * mpl * l0;
+        lumped.mass[e[1] as usize] += 0.5 * mpl * l0;
+        out.l0.push(l0);
+        out.mat.push(k as u16);
+        out.dt.push(dt);
+    }
+    Ok(out)
+}
+
+/// Which cables are subcycled, and the stable steps of the slow and the fast parts.
+struct Subcycling {
+    is_fast_seg: Vec<bool>,
+    dt_slow: f64,
+    dt_fast: f64,
+}
+
+impl Subcycling {
+    /// Fast cables: stable step under half of everything else's (`dt_tri` the triangles'
+    /// smallest; without triangles the slowest cable's), when `subcycle` is on.
+    fn new(seg_dt: &[f64], dt_tri: f64, subcycle: bool) -> Self {
+        let slow_limit = if dt_tri.is_finite() {
+            dt_tri
+        } else {
+            seg_dt.iter().cloned().fold(0.0, f64::max)
+        };
+        let mut is_fast_seg: Vec<bool> = seg_dt
+            .iter()
+            .map(|&d| subcycle && d < 0.5 * slow_limit)
+            .collect();
+        let mut dt_slow = dt_tri;
+        let mut dt_fast = f64::INFINITY;
+        for (s, &d) in seg_dt.iter().enumerate() {
+            if is_fast_seg[s] {
+                dt_fast = dt_fast.min(d);
+            } else {
+                dt_slow = dt_slow.min(d);
+            }
+        }
+        if !dt_slow.is_finite() {
+            // Nothing slow to subcycle against: one plain step.
+            dt_slow = dt_fast;
+            dt_fast = f64::INFINITY;
+        }
+        if !dt_fast.is_finite() {
+            is_fast_seg.iter_mut().for_each(|f| *f = false);
+        }
+        Self {
+            is_fast_seg,
+            dt_slow,
+            dt_fast,
+        }
+    }
+    /// The fast and the slow segments, the fast nodes (those of a fast segment) and the
+    /// per-node flag.
+    fn lists(&self, mesh: &Mesh) -> (Vec<u32>, Vec<u32>, Vec<u32>, Vec<bool>) {
+        let n = mesh.nodes.len();
+        let mut is_fast = vec![false; n];
+        let mut fast_segs = Vec::new();
+        let mut slow_segs = Vec::new();
+        for (s, e) in mesh.segments.iter().enumerate() {
+            if self.is_fast_seg[s] {
+                fast_segs.push(s as u32);
+                is_fast[e[0] as usize] = true;
+                is_fast[e[1] as usize] = true;
+            } else {
+                slow_segs.push(s as u32);
+            }
+        }
+        let fast_nodes = (0..n as u32).filter(|&i| is_fast[i as usize]).collect();
+        (fast_segs, slow_segs, fast_nodes, is_fast)
+    }
+}
+
+/// The node -> buffer-slot incidence of the triangles, the slow and the fast segments.
+fn incidence(mesh: &Mesh, is_fast_seg: &[bool]) -> (Csr, Csr, Csr) {
+    let n = mesh.nodes.len();
+    let tri_csr = Csr::build(
+        n,
+        mesh.triangles
+            .iter()
+            .enumerate()
+            .flat_map(|(t, tri)| (0..3).map(move |c| (tri[c] as usize, (t * 12 + c * 3) as u32))),
+    );
+    let seg_items = |fast: bool| {
+        mesh.segments
+            .iter()
+            .enumerate()
+            .filter(move |(s, _)| is_fast_seg[*s] == fast)
+            .flat_map(|(s, e)| (0..2).map(move |c| (e[c] as usize, (s * 8 + c * 3) as u32)))
+    };
+    (
+        tri_csr,
+        Csr::build(n, seg_items(false)),
+        Csr::build(n, seg_items(true)),
+    )
+}
+
+/// Strain energy and extremes of the membranes and slow cables in one step.
+#[derive(Debug, Clone, Copy, Default)]
+struct Summary {
+    strain_energy: f64,
+    max_stress: f64,
+    max_tension: f64,
+    wrinkled: usize,
+    slack: usize,
+}
+
+/// What the substeps of the fast cables add to a step's report.
+#[derive(Debug, Clone, Copy, Default)]
+struct FastSummary {
+    strain_energy: f64,
+    max_tension: f64,
+    /// Mean force of the fast cables on the attachment, N.
+    attachment_force: [f64; 3],
+}
+
 /// The assembled structure: element data, lumped masses and incidence lists. Immutable in a
 /// run; build once from a mesh.
 #[derive(Debug, Clone)]
@@ -340,201 +657,36 @@ impl Structure {
         solver: &SolverParams,
         attachment: Option<u32>,
     ) -> Result<Self, InputError> {
-        mesh.check().map_err(|e| InputError::new("mesh", e))?;
-        if warp.len() != mesh.triangles.len() {
-            return Err(InputError::new(
-                "mesh",
-                "one warp direction per triangle needed",
-            ));
-        }
+        check_inputs(mesh, warp, attachment)?;
         let n = mesh.nodes.len();
-        if let Some(a) = attachment {
-            if a as usize >= n {
-                return Err(InputError::new(
-                    "mesh",
-                    format!("attachment node {a} out of range"),
-                ));
-            }
-        }
-        let mut mem_mats = Vec::new();
-        let mut mem_ids = Vec::new();
-        let mut cab_mats = Vec::new();
-        let mut cab_ids = Vec::new();
-        let mut mem_td = Vec::new();
-        for (id, m) in &mats.parts {
-            match m {
-                PartMaterial::Membrane(mm, t, rho) => {
-                    mem_ids.push(*id);
-                    mem_mats.push(*mm);
-                    mem_td.push((*t, *rho));
-                }
-                PartMaterial::Cable(c) => {
-                    cab_ids.push(*id);
-                    cab_mats.push(c.clone());
-                }
-            }
-        }
-        let mut mass = vec![0.0; n];
-        let mut added_mass = 0.0;
-        let target = solver.mass_scaling_dt_s;
-        let damp_factor = |z: f64| (1.0 + z * z).sqrt() - z;
-        let mut tri_ref_v = Vec::with_capacity(mesh.triangles.len());
-        let mut tri_mat = Vec::with_capacity(mesh.triangles.len());
-        let mut dt_tri = f64::INFINITY;
-        for (t, tri) in mesh.triangles.iter().enumerate() {
-            let id = mesh.triangle_part[t];
-            let k = mem_ids.iter().position(|&i| i == id).ok_or_else(|| {
-                let what = if mats.get(id).is_some() {
-                    "is not a membrane"
-                } else {
-                    "has no material"
-                };
-                InputError::new("mesh", format!("triangle {t}: part {id} {what}"))
-            })?;
-            let (th, rho) = mem_td[k];
-            let x = [
-                mesh.nodes.get(tri[0] as usize),
-                mesh.nodes.get(tri[1] as usize),
-                mesh.nodes.get(tri[2] as usize),
-            ];
-            let r = tri_ref(x, warp[t], th)
-                .ok_or_else(|| InputError::new("mesh", format!("triangle {t} is degenerate")))?;
-            let area = r.a0t / th;
-            let lmax = (0..3)
-                .map(|e| mesh.nodes.dist(tri[e], tri[(e + 1) % 3]))
-                .fold(0.0, f64::max);
-            let h = 2.0 * area / lmax;
-            let mm = &mem_mats[k];
-            let c = (mm.wave_modulus() / rho).sqrt();
-            let mut dt = h / c * damp_factor(mm.damping.time_s * c / h);
-            let mut rho_eff = rho;
-            if let Some(tg) = target {
-                if dt < tg {
-                    let f = (tg / dt).powi(2);
-                    added_mass += (f - 1.0) * rho * area * th;
-                    rho_eff *= f;
-                    dt = tg;
-                }
-            }
-            dt_tri = dt_tri.min(dt);
-            for &v in tri {
-                mass[v as usize] += rho_eff * area * th / 3.0;
-            }
-            tri_ref_v.push(r);
-            tri_mat.push(k as u16);
-        }
-        let mut seg_l0 = Vec::with_capacity(mesh.segments.len());
-        let mut seg_mat = Vec::with_capacity(mesh.segments.len());
-        let mut seg_dt = Vec::with_capacity(mesh.segments.len());
-        for (s, e) in mesh.segments.iter().enumerate() {
-            let id = mesh.segment_part[s];
-            let k = cab_ids.iter().position(|&i| i == id).ok_or_else(|| {
-                let what = if mats.get(id).is_some() {
-                    "is not a cable"
-                } else {
-                    "has no material"
-                };
-                InputError::new("mesh", format!("segment {s}: part {id} {what}"))
-            })?;
-            let l0 = mesh.nodes.dist(e[0], e[1]);
-            if l0 <= 0.0 || !l0.is_finite() {
-                return Err(InputError::new(
-                    "mesh",
-                    format!("segment {s} has zero length"),
-                ));
-            }
-            let cm = &cab_mats[k];
-            let kmax = cm.max_stiffness();
-            let mut mpl = cm.mass_per_length;
-            let c = (kmax / mpl).sqrt();
-            let beta = if kmax > 0.0 { cm.damping / kmax } else { 0.0 };
-            let mut dt = l0 / c * damp_factor(beta * c / l0);
-            if let Some(tg) = target {
-                if dt < tg {
-                    let f = (tg / dt).powi(2);
-                    added_mass += (f - 1.0) * mpl * l0;
-                    mpl *= f;
-                    dt = tg;
-                }
-            }
-            mass[e[0] as usize] += 0.5 * mpl * l0;
-            mass[e[1] as usize] += 0.5 * mpl * l0;
-            seg_l0.push(l0);
-            seg_mat.push(k as u16);
-            seg_dt.push(dt);
-        }
-        // Fast cables: stable step under half of everything else's.
-        let slow_limit = if dt_tri.is_finite() {
-            dt_tri
-        } else {
-            seg_dt.iter().cloned().fold(0.0, f64::max)
+        let parts = MaterialTable::new(mats);
+        let mut lumped = Lumped {
+            mass: vec![0.0; n],
+            added_mass: 0.0,
+            target: solver.mass_scaling_dt_s,
         };
-        let mut is_fast_seg: Vec<bool> = seg_dt
-            .iter()
-            .map(|&d| solver.subcycle_lines && d < 0.5 * slow_limit)
-            .collect();
-        let mut dt_slow = dt_tri;
-        let mut dt_fast = f64::INFINITY;
-        for (s, &d) in seg_dt.iter().enumerate() {
-            if is_fast_seg[s] {
-                dt_fast = dt_fast.min(d);
-            } else {
-                dt_slow = dt_slow.min(d);
-            }
-        }
-        if !dt_slow.is_finite() {
-            // Nothing slow to subcycle against: one plain step.
-            dt_slow = dt_fast;
-            dt_fast = f64::INFINITY;
-        }
-        if !dt_fast.is_finite() {
-            is_fast_seg.iter_mut().for_each(|f| *f = false);
-        }
-        let mut is_fast = vec![false; n];
-        let mut fast_segs = Vec::new();
-        let mut slow_segs = Vec::new();
-        for (s, e) in mesh.segments.iter().enumerate() {
-            if is_fast_seg[s] {
-                fast_segs.push(s as u32);
-                is_fast[e[0] as usize] = true;
-                is_fast[e[1] as usize] = true;
-            } else {
-                slow_segs.push(s as u32);
-            }
-        }
-        let fast_nodes: Vec<u32> = (0..n as u32).filter(|&i| is_fast[i as usize]).collect();
+        let tris = assemble_triangles(mesh, warp, mats, &parts, &mut lumped)?;
+        let segs = assemble_segments(mesh, mats, &parts, &mut lumped)?;
+        let split = Subcycling::new(&segs.dt, tris.dt, solver.subcycle_lines);
+        let (fast_segs, slow_segs, fast_nodes, is_fast) = split.lists(mesh);
+        let mass = lumped.mass;
         let inv_mass = mass
             .iter()
             .map(|&m| if m > 0.0 { 1.0 / m } else { 0.0 })
             .collect();
-        let tri_csr = Csr::build(
-            n,
-            mesh.triangles.iter().enumerate().flat_map(|(t, tri)| {
-                (0..3).map(move |c| (tri[c] as usize, (t * 12 + c * 3) as u32))
-            }),
-        );
-        let seg_items = |fast: bool| {
-            let is_fast_seg = &is_fast_seg;
-            mesh.segments
-                .iter()
-                .enumerate()
-                .filter(move |(s, _)| is_fast_seg[*s] == fast)
-                .flat_map(|(s, e)| (0..2).map(move |c| (e[c] as usize, (s * 8 + c * 3) as u32)))
-        };
-        let seg_csr = Csr::build(n, seg_items(false));
-        let fast_csr = Csr::build(n, seg_items(true));
+        let (tri_csr, seg_csr, fast_csr) = incidence(mesh, &split.is_fast_seg);
         Ok(Self {
             n,
             mass,
             inv_mass,
             tri: mesh.triangles.clone(),
-            tri_ref: tri_ref_v,
-            tri_mat,
-            mem_mats,
+            tri_ref: tris.refs,
+            tri_mat: tris.mat,
+            mem_mats: parts.mem_mats,
             seg: mesh.segments.clone(),
-            seg_l0,
-            seg_mat,
-            cab_mats,
+            seg_l0: segs.l0,
+            seg_mat: segs.mat,
+            cab_mats: parts.cab_mats,
             fast_segs,
             slow_segs,
             fast_nodes,
@@ -542,9 +694,9 @@ impl Structure {
             tri_csr,
             seg_csr,
             fast_csr,
-            dt_slow: dt_slow * solver.dt_safety,
-            dt_fast: dt_fast * solver.dt_safety,
-            added_mass,
+            dt_slow: split.dt_slow * solver.dt_safety,
+            dt_fast: split.dt_fast * solver.dt_safety,
+            added_mass: lumped.added_mass,
             attachment,
             mass_damping: solver.mass_damping_per_s,
         })
@@ -714,46 +866,105 @@ impl Structure {
         ws: &mut Workspace,
     ) -> StepReport {
         let dt = input.dt;
-        let mut rep = StepReport {
-            dt_exceeded: dt > self.dt_slow * (1.0 + 1e-12),
-            ..Default::default()
-        };
         // 1. Element forces at x_n.
         self.membrane_forces(st, loads, ws);
-        {
-            let seg_buf = &mut ws.seg_buf;
-            // Slow cables are few: a serial loop avoids the scheduling cost.
-            for &s in &self.slow_segs {
-                let mut o = [0.0; 8];
-                self.seg_eval(s as usize, st, &mut o);
-                seg_buf[s as usize] = o;
-            }
+        self.slow_cable_forces(st, ws);
+        let mut sum = self.slow_summary(ws);
+        // 2. Gather per node and advance the slow nodes.
+        let attach = self.attachment.filter(|_| input.attachment.is_some());
+        let mut ke = self.advance_slow_nodes(st, loads, input, ws, attach);
+        // Attachment: force of the structure on it (elements only), from the slow part.
+        let mut att_f = [0.0; 3];
+        if let Some(a) = self.attachment {
+            att_f = self.attachment_force(ws, a as usize, false);
         }
-        // Energies and extremes (fixed order: deterministic).
-        let (mut se, mut smax, mut wr, mut sl) = (0.0, 0.0f64, 0usize, 0usize);
+        // 3. Fast nodes in substeps.
+        let nsub = if self.fast_segs.is_empty() {
+            0
+        } else {
+            ((dt / self.dt_fast) * (1.0 - 1e-12)).ceil().max(1.0) as usize
+        };
+        if nsub > 0 {
+            let fast = self.advance_fast_nodes(st, input, ws, attach, nsub);
+            ke = self.add_fast_kinetic_energy(st, ws, ke);
+            sum.strain_energy += fast.strain_energy;
+            sum.max_tension = sum.max_tension.max(fast.max_tension);
+            (0..3).for_each(|d| att_f[d] += fast.attachment_force[d]);
+        }
+        // 4. Prescribed attachment (when not already moved as a fast node).
+        if let (Some(a), Some((p, v))) = (attach, input.attachment) {
+            let a = a as usize;
+            st.x[a] = p[0];
+            st.y[a] = p[1];
+            st.z[a] = p[2];
+            st.vx[a] = v[0];
+            st.vy[a] = v[1];
+            st.vz[a] = v[2];
+        }
+        st.time_s += dt;
+        StepReport {
+            time_s: st.time_s,
+            substeps: nsub,
+            dt_exceeded: dt > self.dt_slow * (1.0 + 1e-12),
+            non_finite_node: self.first_non_finite(st),
+            kinetic_energy_j: ke,
+            strain_energy_j: sum.strain_energy,
+            max_membrane_stress_pa: sum.max_stress,
+            max_cable_tension_n: sum.max_tension,
+            wrinkled: sum.wrinkled,
+            slack: sum.slack,
+            attachment_force_n: att_f,
+        }
+    }
+
+    /// Evaluate the slow cables into the workspace (serially: they are few, and a serial loop
+    /// avoids the scheduling cost).
+    fn slow_cable_forces(&self, st: &State, ws: &mut Workspace) {
+        for &s in &self.slow_segs {
+            let mut o = [0.0; 8];
+            self.seg_eval(s as usize, st, &mut o);
+            ws.seg_buf[s as usize] = o;
+        }
+    }
+
+    /// Energies and extremes of the membranes and slow cables in the workspace (fixed order:
+    /// deterministic).
+    fn slow_summary(&self, ws: &Workspace) -> Summary {
+        let mut sum = Summary::default();
         for b in &ws.tri_buf {
-            se += b[9];
-            smax = smax.max(b[10]);
+            sum.strain_energy += b[9];
+            sum.max_stress = sum.max_stress.max(b[10]);
             match b[11] as u8 {
-                1 => wr += 1,
-                2 => sl += 1,
+                1 => sum.wrinkled += 1,
+                2 => sum.slack += 1,
                 _ => {}
             }
         }
-        let mut tmax = 0.0f64;
         for &s in &self.slow_segs {
-            se += ws.seg_buf[s as usize][6];
-            tmax = tmax.max(ws.seg_buf[s as usize][7]);
+            sum.strain_energy += ws.seg_buf[s as usize][6];
+            sum.max_tension = sum.max_tension.max(ws.seg_buf[s as usize][7]);
         }
-        // 2. Gather per node and advance the slow nodes.
+        sum
+    }
+
+    /// Gather the element forces of the workspace per node (in parallel, fixed chunks), keep
+    /// each node's slow force (external + gravity + membranes + slow cables) in the workspace
+    /// and advance the slow nodes but `attach` by the leapfrog of the module docs, with the
+    /// implicit normal damping of [`Loads::damping`]. Returns their kinetic energy at `t_n`.
+    fn advance_slow_nodes(
+        &self,
+        st: &mut State,
+        loads: &Loads,
+        input: &StepInput,
+        ws: &mut Workspace,
+        attach: Option<u32>,
+    ) -> f64 {
+        let dt = input.dt;
         let g = input.gravity;
         let a_d = self.mass_damping;
         let (c1, c2) = (1.0 - 0.5 * a_d * dt, 1.0 / (1.0 + 0.5 * a_d * dt));
-        let tri_buf = &ws.tri_buf;
-        let seg_buf = &ws.seg_buf;
-        let tri_flat: &[f64] = tri_buf.as_flattened();
-        let seg_flat: &[f64] = seg_buf.as_flattened();
-        let attach = self.attachment.filter(|_| input.attachment.is_some());
+        let tri_flat: &[f64] = ws.tri_buf.as_flattened();
+        let seg_flat: &[f64] = ws.seg_buf.as_flattened();
         (
             st.x.par_chunks_mut(CHUNK),
             st.y.par_chunks_mut(CHUNK),
@@ -822,135 +1033,125 @@ impl Structure {
                 }
                 part[0] = ke;
             });
-        let mut ke: f64 = ws.partial.iter().map(|p| p[0]).sum();
-        // Attachment: force of the structure on it (elements only), from the slow part.
-        let elem_force = |ws: &Workspace, i: usize, fast: bool| {
-            let mut f = [0.0; 3];
-            let tri_flat: &[f64] = ws.tri_buf.as_flattened();
+        ws.partial.iter().map(|p| p[0]).sum()
+    }
+
+    /// Force of the elements on node `i` from the workspace: membranes and slow cables, or
+    /// (`fast`) the fast cables, N.
+    fn attachment_force(&self, ws: &Workspace, i: usize, fast: bool) -> [f64; 3] {
+        let mut f = [0.0; 3];
+        let tri_flat: &[f64] = ws.tri_buf.as_flattened();
+        let seg_flat: &[f64] = ws.seg_buf.as_flattened();
+        if !fast {
+            for j in self.tri_csr.range(i) {
+                let o = self.tri_csr.slot[j] as usize;
+                (0..3).for_each(|d| f[d] += tri_flat[o + d]);
+            }
+            for j in self.seg_csr.range(i) {
+                let o = self.seg_csr.slot[j] as usize;
+                (0..3).for_each(|d| f[d] += seg_flat[o + d]);
+            }
+        } else {
+            for j in self.fast_csr.range(i) {
+                let o = self.fast_csr.slot[j] as usize;
+                (0..3).for_each(|d| f[d] += seg_flat[o + d]);
+            }
+        }
+        f
+    }
+
+    /// Advance the fast nodes in `nsub` substeps (the fast cables re-evaluated each substep,
+    /// the slow force of [`Structure::advance_slow_nodes`] held; the attachment, when
+    /// prescribed, moved linearly to its target). Keeps their velocities at the start in the
+    /// workspace for [`Structure::add_fast_kinetic_energy`].
+    fn advance_fast_nodes(
+        &self,
+        st: &mut State,
+        input: &StepInput,
+        ws: &mut Workspace,
+        attach: Option<u32>,
+        nsub: usize,
+    ) -> FastSummary {
+        let att_start = self.attachment.map(|a| st.pos(a as usize));
+        let h = input.dt / nsub as f64;
+        let a_d = self.mass_damping;
+        let (c1, c2) = (1.0 - 0.5 * a_d * h, 1.0 / (1.0 + 0.5 * a_d * h));
+        for (k, &i) in self.fast_nodes.iter().enumerate() {
+            ws.v0[k] = st.vel(i as usize);
+        }
+        let mut out = FastSummary::default();
+        for sub in 0..nsub {
+            let first = sub == 0;
+            for &s in &self.fast_segs {
+                let s = s as usize;
+                let mut o = [0.0; 8];
+                self.seg_eval_opt(s, st, &mut o, first);
+                out.strain_energy += o[6];
+                out.max_tension = out.max_tension.max(o[7]);
+                ws.seg_buf[s] = o;
+            }
+            if let Some(a) = self.attachment {
+                let f = self.attachment_force(ws, a as usize, true);
+                (0..3).for_each(|d| out.attachment_force[d] += f[d] / nsub as f64);
+            }
             let seg_flat: &[f64] = ws.seg_buf.as_flattened();
-            if !fast {
-                for j in self.tri_csr.range(i) {
-                    let o = self.tri_csr.slot[j] as usize;
-                    (0..3).for_each(|d| f[d] += tri_flat[o + d]);
+            for &i in &self.fast_nodes {
+                let i = i as usize;
+                if Some(i as u32) == attach {
+                    let (target, vel) = input.attachment.unwrap_or_default();
+                    let s0 = att_start.unwrap_or(target);
+                    let u = (sub + 1) as f64 / nsub as f64;
+                    st.x[i] = s0[0] + u * (target[0] - s0[0]);
+                    st.y[i] = s0[1] + u * (target[1] - s0[1]);
+                    st.z[i] = s0[2] + u * (target[2] - s0[2]);
+                    st.vx[i] = vel[0];
+                    st.vy[i] = vel[1];
+                    st.vz[i] = vel[2];
+                    continue;
                 }
-                for j in self.seg_csr.range(i) {
-                    let o = self.seg_csr.slot[j] as usize;
-                    (0..3).for_each(|d| f[d] += seg_flat[o + d]);
-                }
-            } else {
+                let mut f = [ws.fx[i], ws.fy[i], ws.fz[i]];
                 for j in self.fast_csr.range(i) {
                     let o = self.fast_csr.slot[j] as usize;
-                    (0..3).for_each(|d| f[d] += seg_flat[o + d]);
+                    f[0] += seg_flat[o];
+                    f[1] += seg_flat[o + 1];
+                    f[2] += seg_flat[o + 2];
                 }
+                let im = self.inv_mass[i];
+                st.vx[i] = (c1 * st.vx[i] + h * f[0] * im) * c2;
+                st.vy[i] = (c1 * st.vy[i] + h * f[1] * im) * c2;
+                st.vz[i] = (c1 * st.vz[i] + h * f[2] * im) * c2;
+                st.x[i] += h * st.vx[i];
+                st.y[i] += h * st.vy[i];
+                st.z[i] += h * st.vz[i];
             }
-            f
-        };
-        let mut att_f = [0.0; 3];
-        if let Some(a) = self.attachment {
-            att_f = elem_force(ws, a as usize, false);
         }
-        let att_start = self.attachment.map(|a| st.pos(a as usize));
-        // 3. Fast nodes in substeps.
-        let nsub = if self.fast_segs.is_empty() {
-            0
-        } else {
-            ((dt / self.dt_fast) * (1.0 - 1e-12)).ceil().max(1.0) as usize
-        };
-        rep.substeps = nsub;
-        if nsub > 0 {
-            let h = dt / nsub as f64;
-            let (c1, c2) = (1.0 - 0.5 * a_d * h, 1.0 / (1.0 + 0.5 * a_d * h));
-            for (k, &i) in self.fast_nodes.iter().enumerate() {
-                ws.v0[k] = st.vel(i as usize);
-            }
-            let mut att_fast = [0.0; 3];
-            let mut fast_se = 0.0;
-            let mut fast_tmax = 0.0f64;
-            for sub in 0..nsub {
-                let first = sub == 0;
-                for &s in &self.fast_segs {
-                    let s = s as usize;
-                    let mut o = [0.0; 8];
-                    self.seg_eval_opt(s, st, &mut o, first);
-                    fast_se += o[6];
-                    fast_tmax = fast_tmax.max(o[7]);
-                    ws.seg_buf[s] = o;
-                }
-                if let Some(a) = self.attachment {
-                    let f = elem_force(ws, a as usize, true);
-                    (0..3).for_each(|d| att_fast[d] += f[d] / nsub as f64);
-                }
-                let seg_flat: &[f64] = ws.seg_buf.as_flattened();
-                for &i in &self.fast_nodes {
-                    let i = i as usize;
-                    if Some(i as u32) == attach {
-                        let (target, vel) = input.attachment.unwrap_or_default();
-                        let s0 = att_start.unwrap_or(target);
-                        let u = (sub + 1) as f64 / nsub as f64;
-                        st.x[i] = s0[0] + u * (target[0] - s0[0]);
-                        st.y[i] = s0[1] + u * (target[1] - s0[1]);
-                        st.z[i] = s0[2] + u * (target[2] - s0[2]);
-                        st.vx[i] = vel[0];
-                        st.vy[i] = vel[1];
-                        st.vz[i] = vel[2];
-                        continue;
-                    }
-                    let mut f = [ws.fx[i], ws.fy[i], ws.fz[i]];
-                    for j in self.fast_csr.range(i) {
-                        let o = self.fast_csr.slot[j] as usize;
-                        f[0] += seg_flat[o];
-                        f[1] += seg_flat[o + 1];
-                        f[2] += seg_flat[o + 2];
-                    }
-                    let im = self.inv_mass[i];
-                    st.vx[i] = (c1 * st.vx[i] + h * f[0] * im) * c2;
-                    st.vy[i] = (c1 * st.vy[i] + h * f[1] * im) * c2;
-                    st.vz[i] = (c1 * st.vz[i] + h * f[2] * im) * c2;
-                    st.x[i] += h * st.vx[i];
-                    st.y[i] += h * st.vy[i];
-                    st.z[i] += h * st.vz[i];
-                }
-            }
-            for (k, &i) in self.fast_nodes.iter().enumerate() {
-                let i = i as usize;
-                let v = st.vel(i);
-                let v0 = ws.v0[k];
-                ke += 0.125
-                    * self.mass[i]
-                    * ((v0[0] + v[0]).powi(2) + (v0[1] + v[1]).powi(2) + (v0[2] + v[2]).powi(2));
-            }
-            se += fast_se;
-            tmax = tmax.max(fast_tmax);
-            (0..3).for_each(|d| att_f[d] += att_fast[d]);
+        out
+    }
+
+    /// `ke` plus the fast nodes' kinetic energy at `t_n`, from their velocities before
+    /// (workspace) and after the substeps, J.
+    fn add_fast_kinetic_energy(&self, st: &State, ws: &Workspace, mut ke: f64) -> f64 {
+        for (k, &i) in self.fast_nodes.iter().enumerate() {
+            let i = i as usize;
+            let v = st.vel(i);
+            let v0 = ws.v0[k];
+            ke += 0.125
+                * self.mass[i]
+                * ((v0[0] + v[0]).powi(2) + (v0[1] + v[1]).powi(2) + (v0[2] + v[2]).powi(2));
         }
-        // 4. Prescribed attachment (when not already moved as a fast node).
-        if let (Some(a), Some((p, v))) = (attach, input.attachment) {
-            let a = a as usize;
-            st.x[a] = p[0];
-            st.y[a] = p[1];
-            st.z[a] = p[2];
-            st.vx[a] = v[0];
-            st.vy[a] = v[1];
-            st.vz[a] = v[2];
-        }
-        st.time_s += dt;
-        rep.time_s = st.time_s;
-        rep.kinetic_energy_j = ke;
-        rep.strain_energy_j = se;
-        rep.max_membrane_stress_pa = smax;
-        rep.max_cable_tension_n = tmax;
-        rep.wrinkled = wr;
-        rep.slack = sl;
-        rep.attachment_force_n = att_f;
-        rep.non_finite_node = (0..self.n).find(|&i| {
+        ke
+    }
+
+    /// The first node with a non-finite position or velocity.
+    fn first_non_finite(&self, st: &State) -> Option<usize> {
+        (0..self.n).find(|&i| {
             !(st.x[i].is_finite()
                 && st.y[i].is_finite()
                 && st.z[i].is_finite()
                 && st.vx[i].is_finite()
                 && st.vy[i].is_finite()
                 && st.vz[i].is_finite())
-        });
-        rep
+        })
     }
 
     /// The membrane kernel of triangle `e` at the positions of `st`, at rest (no velocity,
