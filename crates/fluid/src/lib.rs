@@ -7,9 +7,40 @@
 //! an HLLC flux (optional Thornber low-Mach correction). See [`hydro`] for the scheme.
 //!
 //! Layout (Athena++-like): [`params`] the `[fluid]` section, [`grid`] geometry, [`state`]
-//! conserved state / sources / diagnostics, [`reconstruct`] slopes, [`rsolvers`] one file per
-//! Riemann solver, [`bvals`] ghost cells, [`hydro`] the stepper, [`problems`] verification
-//! setups and the driver, [`output`] flat arrays for the record crate.
+//! conserved state / sources / diagnostics, [`reconstruct`] limited slopes and the left/right
+//! face states (one file per slope limiter in [`reconstruct::limiters`]), [`rsolvers`] one
+//! file per Riemann solver taking those states, [`bvals`] ghost cells, [`hydro`] the stepper
+//! (one file per pass: primitives, predictor, positivity, fused flux kernel, viscosity, final
+//! sources and checks, AVX2 dispatch, sampling), [`walls`] embedded walls, [`sponge`] the
+//! absorbing layer, [`problems`] verification setups and the driver, [`output`] flat arrays
+//! for the record crate. Variables are indexed by name: [`IDN`], [`IM1`]..[`IM3`], [`IEN`]
+//! (conserved) and [`IDN`], [`IVX`]..[`IVZ`], [`IPR`] (primitive).
+//!
+//! # Extending
+//! Adding a Riemann solver, say Roe's: write `src/rsolvers/roe.rs` with
+//! `pub struct Roe;` and `impl RiemannFlux for Roe { fn flux(gamma, l, r) -> [f64; NVAR] }`
+//! (the flux through one face from its left and right primitive states in the face's frame;
+//! [`rsolvers::RiemannFlux`]), then add one line (under its doc comment) to the
+//! `riemann_solvers!` registry in `src/rsolvers/mod.rs`:
+//! ```text
+//!     /// Roe (1981) with the Harten entropy fix.
+//!     Roe => roe::Roe,
+//! ```
+//! That declares the module, adds `RiemannSolver::Roe` (config: `riemann_solver = "roe"`)
+//! and its dispatch; the row loop, the low-Mach correction and the grid-velocity transform
+//! are shared and the solver never sees the reconstruction.
+//!
+//! Adding a slope limiter, say superbee: write `src/reconstruct/limiters/superbee.rs` with
+//! `pub struct Superbee;` and `impl SlopeLimiter for Superbee { fn slope(a, b) -> f64 }`
+//! (`phi(a, b)` of the backward and forward differences, written with selects so the row
+//! loops vectorise; [`reconstruct::SlopeLimiter`]), then add one line (under its doc comment)
+//! to the `limiters!` registry in `src/reconstruct/limiters/mod.rs`:
+//! ```text
+//!     /// Roe's superbee: the least dissipative TVD limiter.
+//!     Superbee => superbee::Superbee,
+//! ```
+//! That declares the module, adds `Limiter::Superbee` (config: `limiter = "superbee"`) and
+//! its dispatch in [`reconstruct::slope_row`].
 //!
 //! Architecture Invariant: depends only on `paradyn-core` and numeric crates; no file or
 //! terminal I/O.

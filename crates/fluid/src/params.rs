@@ -7,6 +7,11 @@ use paradyn_core::error::check;
 use paradyn_core::{InputError, InputResult};
 use serde::{Deserialize, Serialize};
 
+/// The limiter and Riemann-solver choices are defined by their registries (one line per
+/// limiter or solver), in [`crate::reconstruct::limiters`] and [`crate::rsolvers`].
+pub use crate::reconstruct::Limiter;
+pub use crate::rsolvers::RiemannSolver;
+
 /// Cell counts: one number (only meaningful for the `riemann` problem, where it is the count
 /// along the problem axis) or one per axis `[nx, ny, nz]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -22,30 +27,6 @@ impl Default for Cells {
     fn default() -> Self {
         Cells::Each([32, 32, 32])
     }
-}
-
-/// Slope limiter of the piecewise-linear reconstruction (primitive variables).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Limiter {
-    /// van Leer's harmonic limiter (default): monotone, second order away from extrema.
-    #[default]
-    VanLeer,
-    /// minmod: the most dissipative TVD limiter.
-    Minmod,
-    /// Zero slopes: first-order Godunov (for tests and as a robust fallback).
-    FirstOrder,
-}
-
-/// Approximate Riemann solver.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum RiemannSolver {
-    /// HLLC (Toro, Spruce & Speares 1994) with Einfeldt wave speeds (default).
-    #[default]
-    Hllc,
-    /// HLLE: two-wave, more dissipative, diffuses contacts.
-    Hlle,
 }
 
 /// Low-Mach correction of the face states before the Riemann solve.

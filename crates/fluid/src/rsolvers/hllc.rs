@@ -10,32 +10,28 @@
 //!  E_K / rho_K + (S_M - u_K) (S_M + p_K / (rho_K (S_K - u_K)))]`.
 //! Left/right and the local frame as in [`crate::rsolvers`].
 
-use super::{einfeldt_speeds, thornber, FaceSolver};
-use crate::NVAR;
+use super::{einfeldt_speeds, RiemannFlux};
+use crate::{IDN, IPR, IVX, IVY, IVZ, NVAR};
 
 /// The HLLC solver.
 pub struct Hllc;
 
-impl FaceSolver for Hllc {
+impl RiemannFlux for Hllc {
     #[inline(always)]
-    fn face<const LOW_MACH: bool>(gamma: f64, l: [f64; NVAR], r: [f64; NVAR]) -> [f64; NVAR] {
-        let (mut l, mut r) = (l, r);
-        if LOW_MACH {
-            thornber(gamma, &mut l, &mut r);
-        }
+    fn flux(gamma: f64, l: [f64; NVAR], r: [f64; NVAR]) -> [f64; NVAR] {
         // One division for both inverse densities.
-        let inv = 1.0 / (l[0] * r[0]);
-        let cl = (gamma * l[4] * (r[0] * inv)).sqrt();
-        let cr = (gamma * r[4] * (l[0] * inv)).sqrt();
+        let inv = 1.0 / (l[IDN] * r[IDN]);
+        let cl = (gamma * l[IPR] * (r[IDN] * inv)).sqrt();
+        let cr = (gamma * r[IPR] * (l[IDN] * inv)).sqrt();
         let (sl, sr) = einfeldt_speeds(&l, &r, cl, cr);
-        let ml = l[0] * (sl - l[1]);
-        let mr = r[0] * (sr - r[1]);
-        let sm = (r[4] - l[4] + ml * l[1] - mr * r[1]) / (ml - mr);
+        let ml = l[IDN] * (sl - l[IVX]);
+        let mr = r[IDN] * (sr - r[IVX]);
+        let sm = (r[IPR] - l[IPR] + ml * l[IVX] - mr * r[IVX]) / (ml - mr);
         let left = sm >= 0.0;
         let k = if left { l } else { r };
         let sk = if left { sl } else { sr };
         let s = if left { sl.min(0.0) } else { sr.max(0.0) };
-        let (rho, u, v, w, p) = (k[0], k[1], k[2], k[3], k[4]);
+        let (rho, u, v, w, p) = (k[IDN], k[IVX], k[IVY], k[IVZ], k[IPR]);
         let e = p / (gamma - 1.0) + 0.5 * rho * (u * u + v * v + w * w);
         let mu = rho * u;
         // U*_K with one division: q = 1 / (S_K - S_M), fac = rho (S_K - u) q,

@@ -3,15 +3,15 @@
 //! with `S_L^- = min(S_L, 0)`, `S_R^+ = max(S_R, 0)`. Positivity preserving, diffuses contacts.
 //! Left/right and the local frame as in [`crate::rsolvers`].
 
-use super::{einfeldt_speeds, thornber, FaceSolver};
-use crate::NVAR;
+use super::{einfeldt_speeds, RiemannFlux};
+use crate::{IDN, IPR, IVX, IVY, IVZ, NVAR};
 
 /// The HLLE solver.
 pub struct Hlle;
 
 #[inline(always)]
 fn flux_and_cons(gamma: f64, q: &[f64; NVAR]) -> ([f64; NVAR], [f64; NVAR]) {
-    let (rho, u, v, w, p) = (q[0], q[1], q[2], q[3], q[4]);
+    let (rho, u, v, w, p) = (q[IDN], q[IVX], q[IVY], q[IVZ], q[IPR]);
     let e = p / (gamma - 1.0) + 0.5 * rho * (u * u + v * v + w * w);
     let mu = rho * u;
     (
@@ -20,15 +20,11 @@ fn flux_and_cons(gamma: f64, q: &[f64; NVAR]) -> ([f64; NVAR], [f64; NVAR]) {
     )
 }
 
-impl FaceSolver for Hlle {
+impl RiemannFlux for Hlle {
     #[inline(always)]
-    fn face<const LOW_MACH: bool>(gamma: f64, l: [f64; NVAR], r: [f64; NVAR]) -> [f64; NVAR] {
-        let (mut l, mut r) = (l, r);
-        if LOW_MACH {
-            thornber(gamma, &mut l, &mut r);
-        }
-        let cl = (gamma * l[4] / l[0]).sqrt();
-        let cr = (gamma * r[4] / r[0]).sqrt();
+    fn flux(gamma: f64, l: [f64; NVAR], r: [f64; NVAR]) -> [f64; NVAR] {
+        let cl = (gamma * l[IPR] / l[IDN]).sqrt();
+        let cr = (gamma * r[IPR] / r[IDN]).sqrt();
         let (sl, sr) = einfeldt_speeds(&l, &r, cl, cr);
         let (sl, sr) = (sl.min(0.0), sr.max(0.0));
         let (fl, ul) = flux_and_cons(gamma, &l);

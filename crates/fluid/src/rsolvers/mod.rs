@@ -1,24 +1,88 @@
-//! Approximate Riemann solvers: pure functions with one signature, one file each.
+//! Approximate Riemann solvers: one file each, one trait ([`RiemannFlux`]), one registry.
 //!
 //! Convention (written once, here): a face separates the *left* cell (lower index along the
 //! face normal) from the *right* cell. Face states are primitive vectors in the face's local
-//! frame, `[rho, u_n, u_t1, u_t2, p]`, with velocities *relative to the grid* (ALE: v - w).
-//! A solver returns the flux of `[rho, rho u_n, rho u_t1, rho u_t2, E']` through the face in
-//! that relative frame (`E'` the total energy with relative velocities). [`flux_row`] turns it
-//! into the ALE flux of the inertial conserved variables, `F(U) - w U`, by the Galilean
-//! transformation
+//! frame, indexed by [`IDN`], [`IVX`] (the normal velocity `u_n`), [`IVY`], [`IVZ`] (the
+//! tangential velocities `u_t1`, `u_t2`) and [`IPR`], with velocities *relative to the grid*
+//! (ALE: v - w). The reconstruction ([`crate::reconstruct`]) produces them ([`FaceStates`]);
+//! a solver sees one face at a time and returns the flux of
+//! `[rho, rho u_n, rho u_t1, rho u_t2, E']` through it in that relative frame (`E'` the total
+//! energy with relative velocities). [`riemann_row`] applies the optional low-Mach correction ([`thornber`]) to the
+//! states, calls the solver per face, and turns its flux into the ALE flux of the inertial
+//! conserved variables, `F(U) - w U`, by the Galilean transformation
 //! `F_m = F'_m + w F'_rho`, `F_E = F'_E + w . F'_m + |w|^2 F'_rho / 2`.
+//!
+//! # Adding a Riemann solver
+//! Write `src/rsolvers/roe.rs` with a unit struct implementing [`RiemannFlux`] (see
+//! [`hlle`] for a small one; [`einfeldt_speeds`] is here to share), then register it with one
+//! line in the `riemann_solvers!` invocation below:
+//! ```text
+//!     /// Roe (1981) with the Harten entropy fix.
+//!     Roe => roe::Roe,
+//! ```
+//! The line declares the module, adds the variant `RiemannSolver::Roe` (config value
+//! `riemann_solver = "roe"`) and its arm in [`riemann_row`]. Nothing else changes: the
+//! solver never sees the reconstruction, the grid velocity or the low-Mach correction.
 
-pub mod hllc;
-pub mod hlle;
+use crate::params::LowMachFix;
+use crate::reconstruct::FaceStates;
+use crate::{IDN, IEN, IM1, IM2, IM3, IPR, IVX, IVY, IVZ, NVAR};
+use serde::{Deserialize, Serialize};
 
-use crate::params::{LowMachFix, RiemannSolver};
-use crate::NVAR;
+/// One face: the signature every Riemann solver implements.
+pub trait RiemannFlux {
+    /// Flux through a face from the left state `l` and the right state `r` (see the module
+    /// docs for the frame and the variables).
+    fn flux(gamma: f64, l: [f64; NVAR], r: [f64; NVAR]) -> [f64; NVAR];
+}
 
-/// One face: the solver signature.
-pub trait FaceSolver {
-    /// Flux through a face from the left and right states (see the module docs).
-    fn face<const LOW_MACH: bool>(gamma: f64, l: [f64; NVAR], r: [f64; NVAR]) -> [f64; NVAR];
+/// The registry: `Variant => module::Solver` per solver (with the variant's doc comment and
+/// attributes). Declares the modules, the [`RiemannSolver`] enum of the `[fluid]` config and
+/// the dispatch of [`riemann_row`].
+macro_rules! riemann_solvers {
+    ($($(#[$attr:meta])* $variant:ident => $module:ident :: $solver:ident,)*) => {
+        $(pub mod $module;)*
+
+        /// Approximate Riemann solver (the `riemann_solver` key of `[fluid]`).
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+        #[serde(rename_all = "snake_case")]
+        pub enum RiemannSolver {
+            $($(#[$attr])* $variant,)*
+        }
+
+        /// ALE fluxes of the inertial conserved variables (local order) `flx` for a row of
+        /// faces with the left and right states `faces` (local frame, relative velocities;
+        /// as many faces as `flx` holds). `w` is the grid velocity in the local frame
+        /// `[w_n, w_t1, w_t2]`.
+        #[inline(always)]
+        pub fn riemann_row<F: FaceStates>(
+            solver: RiemannSolver,
+            low_mach: LowMachFix,
+            gamma: f64,
+            w: [f64; 3],
+            faces: F,
+            flx: [&mut [f64]; NVAR],
+        ) {
+            match (solver, low_mach) {
+                $(
+                    (RiemannSolver::$variant, LowMachFix::None) => {
+                        row::<$module::$solver, false, F>(gamma, w, faces, flx)
+                    }
+                    (RiemannSolver::$variant, LowMachFix::Thornber) => {
+                        row::<$module::$solver, true, F>(gamma, w, faces, flx)
+                    }
+                )*
+            }
+        }
+    };
+}
+
+riemann_solvers! {
+    /// HLLC (Toro, Spruce & Speares 1994) with Einfeldt wave speeds (default).
+    #[default]
+    Hllc => hllc::Hllc,
+    /// HLLE: two-wave, more dissipative, diffuses contacts.
+    Hlle => hlle::Hlle,
 }
 
 /// Thornber et al. (2008) low-Mach correction: the jump of every velocity component across
@@ -26,12 +90,12 @@ pub trait FaceSolver {
 /// Leaves uniform states and `M >= 1` untouched.
 #[inline(always)]
 pub fn thornber(gamma: f64, l: &mut [f64; NVAR], r: &mut [f64; NVAR]) {
-    let q2l = l[1] * l[1] + l[2] * l[2] + l[3] * l[3];
-    let q2r = r[1] * r[1] + r[2] * r[2] + r[3] * r[3];
-    let m2l = q2l * l[0] / (gamma * l[4]);
-    let m2r = q2r * r[0] / (gamma * r[4]);
+    let q2l = l[IVX] * l[IVX] + l[IVY] * l[IVY] + l[IVZ] * l[IVZ];
+    let q2r = r[IVX] * r[IVX] + r[IVY] * r[IVY] + r[IVZ] * r[IVZ];
+    let m2l = q2l * l[IDN] / (gamma * l[IPR]);
+    let m2r = q2r * r[IDN] / (gamma * r[IPR]);
     let z = m2l.max(m2r).sqrt().min(1.0);
-    for v in 1..4 {
+    for v in IVX..=IVZ {
         let a = 0.5 * (l[v] + r[v]);
         let d = 0.5 * (l[v] - r[v]);
         l[v] = a + z * d;
@@ -39,95 +103,31 @@ pub fn thornber(gamma: f64, l: &mut [f64; NVAR], r: &mut [f64; NVAR]) {
     }
 }
 
-/// The face states of one face from the reconstruction: left `lh + ls / 2`, right
-/// `rh - rs / 2`, minus the grid velocity `wv` (local order, zero for `rho` and `p`).
+/// The row driver of solver `S` (with the low-Mach correction when `LM`): per face
+/// `F' = S(wl, wr)`, then the Galilean transformation of the module docs.
 #[inline(always)]
-fn states(
-    lh: &[&[f64]; NVAR],
-    ls: &[&[f64]; NVAR],
-    rh: &[&[f64]; NVAR],
-    rs: &[&[f64]; NVAR],
-    wv: [f64; NVAR],
-    i: usize,
-) -> ([f64; NVAR], [f64; NVAR]) {
-    // Written out: `std::array::from_fn` here is not inlined into the AVX2 kernel (its
-    // closure lacks the caller's target features) and cost 18 % of the fluid step.
-    let l = |v: usize| (lh[v][i] + 0.5 * ls[v][i]) - wv[v];
-    let r = |v: usize| (rh[v][i] - 0.5 * rs[v][i]) - wv[v];
-    (
-        [l(0), l(1), l(2), l(3), l(4)],
-        [r(0), r(1), r(2), r(3), r(4)],
-    )
-}
-
-#[inline(always)]
-fn row_impl<S: FaceSolver, const LM: bool>(
+fn row<S: RiemannFlux, const LM: bool, F: FaceStates>(
     gamma: f64,
     w: [f64; 3],
-    rec: Reconstruction<'_>,
-    f: [&mut [f64]; NVAR],
+    faces: F,
+    flx: [&mut [f64]; NVAR],
 ) {
-    let [f0, f1, f2, f3, f4] = f;
+    let [f0, f1, f2, f3, f4] = flx;
     let n = f0.len();
     let (f1, f2, f3, f4) = (&mut f1[..n], &mut f2[..n], &mut f3[..n], &mut f4[..n]);
-    fn cut(a: [&[f64]; NVAR], n: usize) -> [&[f64]; NVAR] {
-        a.map(|x| &x[..n])
-    }
-    let (lh, ls, rh, rs) = (
-        cut(rec.lh, n),
-        cut(rec.ls, n),
-        cut(rec.rh, n),
-        cut(rec.rs, n),
-    );
-    let wv = [0.0, w[0], w[1], w[2], 0.0];
+    let faces = faces.first(n);
     let w2h = 0.5 * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
     for i in 0..n {
-        let (l, r) = states(&lh, &ls, &rh, &rs, wv, i);
-        let fl = S::face::<LM>(gamma, l, r);
-        f0[i] = fl[0];
-        f1[i] = fl[1] + w[0] * fl[0];
-        f2[i] = fl[2] + w[1] * fl[0];
-        f3[i] = fl[3] + w[2] * fl[0];
-        f4[i] = fl[4] + (w[0] * fl[1] + w[1] * fl[2] + w[2] * fl[3]) + w2h * fl[0];
-    }
-}
-
-/// A row of faces as the reconstruction gives them, in local order (see the module docs),
-/// with inertial velocities: the left cells' centre values `lh` and slopes `ls`, the right
-/// cells' `rh` and `rs`. The face states are `lh + ls / 2` and `rh - rs / 2`; forming them
-/// inside the flux loop saves writing and reading them back.
-#[derive(Clone, Copy)]
-pub struct Reconstruction<'a> {
-    /// Left cells' values.
-    pub lh: [&'a [f64]; NVAR],
-    /// Left cells' slopes.
-    pub ls: [&'a [f64]; NVAR],
-    /// Right cells' values.
-    pub rh: [&'a [f64]; NVAR],
-    /// Right cells' slopes.
-    pub rs: [&'a [f64]; NVAR],
-}
-
-/// ALE fluxes of the inertial conserved variables (local order) for a row of faces from
-/// their reconstruction. `w` is the grid velocity in the local frame `[w_n, w_t1, w_t2]`.
-#[inline(always)]
-pub fn flux_row(
-    solver: RiemannSolver,
-    low_mach: LowMachFix,
-    gamma: f64,
-    w: [f64; 3],
-    rec: Reconstruction<'_>,
-    f: [&mut [f64]; NVAR],
-) {
-    match (solver, low_mach) {
-        (RiemannSolver::Hllc, LowMachFix::None) => row_impl::<hllc::Hllc, false>(gamma, w, rec, f),
-        (RiemannSolver::Hllc, LowMachFix::Thornber) => {
-            row_impl::<hllc::Hllc, true>(gamma, w, rec, f)
+        let (mut l, mut r) = faces.at(i);
+        if LM {
+            thornber(gamma, &mut l, &mut r);
         }
-        (RiemannSolver::Hlle, LowMachFix::None) => row_impl::<hlle::Hlle, false>(gamma, w, rec, f),
-        (RiemannSolver::Hlle, LowMachFix::Thornber) => {
-            row_impl::<hlle::Hlle, true>(gamma, w, rec, f)
-        }
+        let fl = S::flux(gamma, l, r);
+        f0[i] = fl[IDN];
+        f1[i] = fl[IM1] + w[0] * fl[IDN];
+        f2[i] = fl[IM2] + w[1] * fl[IDN];
+        f3[i] = fl[IM3] + w[2] * fl[IDN];
+        f4[i] = fl[IEN] + (w[0] * fl[IM1] + w[1] * fl[IM2] + w[2] * fl[IM3]) + w2h * fl[IDN];
     }
 }
 
@@ -139,12 +139,12 @@ pub fn flux_row(
 /// With these the HLL-type fluxes are positivity preserving at first order.
 #[inline(always)]
 pub fn einfeldt_speeds(l: &[f64; NVAR], r: &[f64; NVAR], cl: f64, cr: f64) -> (f64, f64) {
-    let sql = l[0].sqrt();
-    let sqr = r[0].sqrt();
+    let sql = l[IDN].sqrt();
+    let sqr = r[IDN].sqrt();
     let inv = 1.0 / (sql + sqr);
-    let ut = (sql * l[1] + sqr * r[1]) * inv;
-    let du = r[1] - l[1];
+    let ut = (sql * l[IVX] + sqr * r[IVX]) * inv;
+    let du = r[IVX] - l[IVX];
     let ct2 = (sql * cl * cl + sqr * cr * cr) * inv + 0.5 * sql * sqr * inv * inv * du * du;
     let ct = ct2.sqrt();
-    ((l[1] - cl).min(ut - ct), (r[1] + cr).max(ut + ct))
+    ((l[IVX] - cl).min(ut - ct), (r[IVX] + cr).max(ut + ct))
 }
