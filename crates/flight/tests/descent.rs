@@ -319,6 +319,7 @@ fn observer_can_stop_the_run() {
         }
     });
     assert_eq!(out.reason, StopReason::Stopped);
-    assert!((out.final_state.t - 5.0).abs() < 1e-9);
+    // Sample times are put exactly on the grid `n sample_dt_s`: the 51st is 50 dt.
+    assert_eq!(out.final_state.t, 50.0 * flight.sample_dt_s);
     assert_eq!(n, 51);
 }

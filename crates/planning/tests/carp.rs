@@ -54,6 +54,26 @@ fn constant_wind_offset_is_wind_times_descent_time() {
     // Drift is landing minus release and points downwind.
     assert!((r.drift_m[0] - w[0] * t).abs() < 0.01 * len);
     assert!((r.drift_bearing_deg - w[0].atan2(w[1]).to_degrees().rem_euclid(360.0)).abs() < 1.0);
+    // Exactly: in the air's frame this is the still-air drop from rest, so the descent time is
+    // that drop's T0 and the drift is w T0 plus its own drift d0 (zero but for roundoff: it
+    // falls straight down). The two runs take the same fixed steps and differ by roundoff only
+    // (the airspeed is (v' + w) - w against v'), about 1e-11 m over 140 m of drift.
+    let calm = case_with_wind(WindParams::default(), None)
+        .with_release([0.0, 0.0, p.release_altitude_m], [0.0; 3]);
+    let settings = IntegratorChoice::Fast.settings(&calm.flight);
+    let still = fly(&calm.model(), &calm.flight, &settings, &stop);
+    let (t0, d0) = (
+        still.landing_time_s.unwrap(),
+        still.landing_position_m.unwrap(),
+    );
+    let galilean = [w[0] * t0 + d0[0], w[1] * t0 + d0[1]];
+    let dev = (r.drift_m[0] - galilean[0]).hypot(r.drift_m[1] - galilean[1]);
+    eprintln!(
+        "Galilean: T {t} vs {t0} s, drift {:?} vs w T0 + d0 {galilean:?} (d0 {d0:?}): {dev:e} m",
+        r.drift_m
+    );
+    assert!((t - t0).abs() < 1e-9, "{t} vs {t0}");
+    assert!(dev < 1e-6, "{dev} m");
 
     // Released at rest over the ground (hovering airship): the system first has to pick up the
     // wind speed, so the drift falls short of w T by the wind times the lag (a few seconds,

@@ -14,7 +14,9 @@ use paradyn_flight::params::ApparentMassModel;
 use paradyn_flight::{
     CanopyTable, FlightParams, ParachuteBody, PayloadParams, PayloadTable, TableLoads,
 };
-use paradyn_stability::{linear_analysis, StabilityParams};
+use paradyn_stability::{linear_analysis, LinearAnalysis, StabilityParams};
+
+mod common;
 
 #[derive(Clone, Copy, Debug)]
 struct C {
@@ -54,6 +56,13 @@ fn cubic(a: f64, b: f64, c: f64, d: f64) -> [C; 3] {
     }
 }
 
+/// Relative distance allowed between an eigenvalue of the linear models and its closed form.
+/// The closed form is exact for this system (no approximation beyond the linearisation), so
+/// the only difference is the central-difference Jacobian's error, about 1e-10 here; 1e-8
+/// leaves a margin of 100 and still fails for any modelling difference (a 1 % error in the
+/// drag damping or the swing's inertia moves the roots by about 1e-3).
+const EIGEN_TOL: f64 = 1e-8;
+
 fn nearest(list: &[[f64; 2]], z: C) -> f64 {
     list.iter()
         .map(|e| ((e[0] - z.re).powi(2) + (e[1] - z.im).powi(2)).sqrt())
@@ -61,7 +70,9 @@ fn nearest(list: &[[f64; 2]], z: C) -> f64 {
         / (z.re * z.re + z.im * z.im).sqrt()
 }
 
-fn check(m_c: f64, l: f64) {
+/// Check the linear models of the system against the closed form; returns the analysis and
+/// the closed-form descent speed.
+fn check(m_c: f64, l: f64) -> (LinearAnalysis, f64) {
     let mut flight = FlightParams::default();
     flight.apparent_mass.model = ApparentMassModel::None;
     flight.canopy_pitch_damping_derivative = 0.0;
@@ -92,7 +103,7 @@ fn check(m_c: f64, l: f64) {
     let params = StabilityParams::default();
     let la = linear_analysis(&loads, &payload, &flight, &body, &params).unwrap();
     let g = flight.gravity_mps2;
-    let rho = la.trim.density_kg_m3;
+    let rho = common::us76_troposphere_density(params.altitude_m + flight.ground_elevation_m);
     let mm = payload.mass_kg + m_c;
     let v_th = (2.0 * mm * g / (rho * body.reference_area_m2 * 0.62)).sqrt();
     let v = la.trim.descent_velocity_mps;
@@ -121,13 +132,14 @@ fn check(m_c: f64, l: f64) {
             let e = nearest(eig, r);
             eprintln!("m_c {m_c} l {l}: {name} root {r:?}: relative distance {e:e}");
             assert!(
-                e < 0.01,
-                "{name}: no eigenvalue within 1 % of {r:?}: {eig:?}"
+                e < EIGEN_TOL,
+                "{name}: no eigenvalue within {EIGEN_TOL:e} of {r:?}: {eig:?}"
             );
         }
     }
     let e = nearest(&la.nine_report.eigenvalues, heave);
-    assert!(e < 0.01, "heave {heave:?}: {e}");
+    eprintln!("m_c {m_c} l {l}: heave {heave:?}: relative distance {e:e}");
+    assert!(e < EIGEN_TOL, "heave {heave:?}: {e}");
     // Both horizontal planes carry the swing pair: it is a double root of the 9DOF.
     let osc = roots.iter().find(|r| r.im > 0.0).copied().unwrap();
     let close = la
@@ -136,10 +148,11 @@ fn check(m_c: f64, l: f64) {
         .iter()
         .filter(|e| {
             ((e[0] - osc.re).powi(2) + (e[1] - osc.im).powi(2)).sqrt()
-                < 0.01 * (osc.re.hypot(osc.im))
+                < EIGEN_TOL * (osc.re.hypot(osc.im))
         })
         .count();
     assert_eq!(close, 2, "swing pair in both vertical planes");
+    (la, v_th)
 }
 
 #[test]
@@ -151,5 +164,17 @@ fn point_mass_pendulum_under_drag_matches_cardano_roots() {
 #[test]
 fn light_canopy_approaches_the_drag_pivot_pendulum() {
     // m_c -> 0: l s^2 + V s + g = 0 up to O(m_c / M).
-    check(0.5, 8.0);
+    let (m_c, l) = (0.5, 8.0);
+    let (la, v) = check(m_c, l);
+    let g = FlightParams::default().gravity_mps2;
+    let disc = 4.0 * l * g - v * v;
+    assert!(disc > 0.0, "the limit pendulum swings");
+    let limit = C {
+        re: -v / (2.0 * l),
+        im: disc.sqrt() / (2.0 * l),
+    };
+    let e = nearest(&la.nine_report.eigenvalues, limit);
+    let ratio = m_c / (100.0 + m_c);
+    eprintln!("limit root {limit:?}: relative distance {e:e}, m_c / M = {ratio:e}");
+    assert!(e < ratio, "{e} vs m_c / M = {ratio}");
 }

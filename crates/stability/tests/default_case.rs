@@ -6,6 +6,8 @@ use paradyn_stability::{
 };
 use std::sync::OnceLock;
 
+mod common;
+
 fn report() -> &'static StabilityReport {
     static R: OnceLock<StabilityReport> = OnceLock::new();
     R.get_or_init(|| {
@@ -21,20 +23,50 @@ fn report() -> &'static StabilityReport {
     })
 }
 
+/// The steady descent from the drag balance `m g = rho/2 V^2 (S_0 C_D + S_b C_x)` in US76 air
+/// at the trim altitude, computed here from the standard's definition and the tables at the
+/// trim's angles of attack, not taken from the analysis; the spin from the axial moment
+/// balance `C_l0 + C_lp p d / (2 V) = 0`. Tolerance: Newton stops at a residual acceleration
+/// below 1e-9 m/s^2, which moves V by about `1e-9 V / (2 g)` (5e-11 relative); 1e-9 leaves
+/// room for roundoff, while an error of 1 m in the density's altitude would show as 5e-5.
 #[test]
-fn trim_matches_the_force_and_roll_balance() {
+fn trim_is_the_drag_and_spin_balance_in_us76_air_at_the_trim_altitude() {
     let r = report();
     let (loads, payload, flight, body) = default_inputs();
+    let params = StabilityParams::default();
     let t = &r.trim;
-    let w = (payload.mass_kg + body.mass_kg) * flight.gravity_mps2;
-    let area = loads.s0 * loads.canopy.eval(0.0).cd + loads.sb * loads.payload.eval(0.0).cx;
-    let v = (2.0 * w / (t.density_kg_m3 * area)).sqrt();
-    let p = -2.0 * loads.cl0 * v / (loads.clp * loads.d);
     eprintln!("trim: {t:?}");
-    assert!((t.descent_velocity_mps - v).abs() < 1e-8 * v);
-    assert!((t.roll_rate_rad_s - p).abs() < 1e-8 * p.abs());
+    assert_eq!(t.altitude_m, params.altitude_m);
+    let rho = common::us76_troposphere_density(params.altitude_m + flight.ground_elevation_m);
+    // The printed US76 table: 1.1673 kg/m^3 at 500 m (5 digits).
+    assert!((rho / 1.1673 - 1.0).abs() < 5e-5, "{rho}");
+    assert!(
+        (t.density_kg_m3 / rho - 1.0).abs() < 1e-12,
+        "{} vs {rho}",
+        t.density_kg_m3
+    );
+    let w = (payload.mass_kg + body.mass_kg) * flight.gravity_mps2;
+    let area = loads.s0 * loads.canopy.eval(t.parachute_alpha_deg.to_radians()).cd
+        + loads.sb * loads.payload.eval(t.payload_alpha_deg.to_radians()).cx;
+    let v = (2.0 * w / (rho * area)).sqrt();
+    let p = -2.0 * loads.cl0 * v / (loads.clp * loads.d);
+    assert!(
+        (t.descent_velocity_mps / v - 1.0).abs() < 1e-9,
+        "trim {} m/s vs drag balance {v} m/s",
+        t.descent_velocity_mps
+    );
+    assert!(
+        (t.roll_rate_rad_s / p - 1.0).abs() < 1e-9,
+        "{} vs {p}",
+        t.roll_rate_rad_s
+    );
     assert!(t.parachute_tilt_deg < 1e-6 && t.payload_tilt_deg < 1e-6);
     assert!(t.residual < 1e-9);
+}
+
+#[test]
+fn default_case_is_stable_and_every_gust_response_decays() {
+    let r = report();
     assert!(r.summary.statically_stable);
     assert!(r.summary.dynamically_stable, "{:?}", r.summary);
     assert!(r.summary.stable && r.summary.unstable_modes.is_empty());
