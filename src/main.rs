@@ -79,16 +79,17 @@ struct Common {
 fn cli() -> clap::Command {
     let mut cmd = clap::Command::new("paradyn")
         .version(env!("CARGO_PKG_VERSION"))
-        .about("Parachute-payload airdrop simulator")
         .subcommand_required(true)
         .arg_required_else_help(true);
     for c in commands::ALL {
-        let about = c.about.trim_end_matches('.');
+        // Help lines without a final period, as clap writes the doc-comment ones.
+        let about = c.about.trim_end_matches('.').to_string();
         cmd = cmd.subcommand(Common::augment_args(
-            clap::Command::new(c.name).about(format!("{about}.")),
+            clap::Command::new(c.name).about(about),
         ));
     }
-    Own::augment_subcommands(cmd)
+    // After `augment_subcommands`, which would take the enum's doc comment as the about.
+    Own::augment_subcommands(cmd).about("Parachute-payload airdrop simulator")
 }
 
 fn main() -> ExitCode {

@@ -308,7 +308,13 @@ fn commands_are_registered_in_one_place() {
                 .chars()
                 .take_while(|c| c.is_alphanumeric() || *c == '_')
                 .collect();
-            if registry.matches(&format!("::{name}>()")).count() != 1 {
+            let module = rel.split('/').next().unwrap().trim_end_matches(".rs");
+            let line = registry
+                .lines()
+                .filter(|l| l.trim_start().starts_with(&format!("{module} =>")))
+                .filter(|l| l.contains(&name))
+                .count();
+            if line != 1 {
                 bad.push(format!(
                     "{name} (commands/{rel}) is not registered once in ALL"
                 ));

@@ -36,10 +36,6 @@ pub struct Envelope {
     pub payload: Vec<u8>,
 }
 
-fn out(e: paradyn_record::Error) -> SimError {
-    SimError::Output(e.to_string())
-}
-
 /// Write the checkpoint of `command` at simulated time `t_s` with the scenario's `state`
 /// into the run directory of `ctx` (replacing the previous one atomically).
 pub fn write(
@@ -64,13 +60,13 @@ pub fn envelope(
         command: command.to_string(),
         config_crc: crc32(config_toml.as_bytes()),
         t_s,
-        payload: encode_checkpoint(state).map_err(out)?,
+        payload: encode_checkpoint(state)?,
     })
 }
 
 /// Write a checkpoint made by [`envelope`] as the run's checkpoint (atomically).
 pub fn write_envelope(ctx: &RunContext, env: &Envelope) -> Result<(), SimError> {
-    paradyn_record::checkpoint::write_checkpoint(ctx.path(FILE), env).map_err(out)
+    paradyn_record::checkpoint::write_checkpoint(ctx.path(FILE), env).map_err(SimError::from)
 }
 
 /// Remove the checkpoint of a finished run (none is fine).

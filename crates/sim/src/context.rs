@@ -28,6 +28,13 @@ pub enum SimError {
     Output(String),
 }
 
+/// A record (MCAP, CSV, VTK, plot) that cannot be written: [`SimError::Output`].
+impl From<paradyn_record::Error> for SimError {
+    fn from(e: paradyn_record::Error) -> Self {
+        SimError::Output(e.to_string())
+    }
+}
+
 impl SimError {
     /// The process exit code of the command-line contract.
     pub fn exit_code(&self) -> i32 {

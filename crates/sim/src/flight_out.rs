@@ -5,12 +5,13 @@
 use paradyn_core::euler_from_quat;
 use paradyn_flight::{DeploymentReport, Outcome, Sample, StopReason};
 use paradyn_record::csv::TableRow;
-use paradyn_record::mcap::foxglove::{self, Log, LogLevel};
+use paradyn_record::mcap::foxglove::{self, LogLevel};
 use paradyn_record::mcap::{ns_from_secs, schema_from_example, ChannelId, McapRecorder};
 use paradyn_record::plot::PlotSpec;
 use serde::{Deserialize, Serialize};
 
 use crate::params::OutputParams;
+use crate::recorder::RunLog;
 use crate::setup::{total_mass_kg, FlightInputs};
 use crate::{RunContext, SimError};
 
@@ -97,38 +98,25 @@ pub struct FlightChannels {
     state: ChannelId,
     aero: ChannelId,
     tf: ChannelId,
-    log: ChannelId,
+    log: RunLog,
     scene: crate::scene::SceneChannels,
 }
 
 impl FlightChannels {
-    /// Register the flight channels (with the 3D scene of `geometry`) and store the
-    /// resolved config.
+    /// Register the flight channels (with the 3D scene of `geometry`) in a record made by
+    /// [`crate::recorder::create`].
     pub fn open(
         rec: &mut McapRecorder,
-        config_toml: &str,
         geometry: crate::scene::SceneGeometry,
     ) -> Result<Self, SimError> {
-        let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
-        rec.config_toml(config_toml).map_err(out)?;
-        let state_schema =
-            schema_from_example("paradyn.FlightState", &StateMsg::default()).map_err(out)?;
-        let aero_schema =
-            schema_from_example("paradyn.FlightAero", &AeroMsg::default()).map_err(out)?;
+        let state_schema = schema_from_example("paradyn.FlightState", &StateMsg::default())?;
+        let aero_schema = schema_from_example("paradyn.FlightAero", &AeroMsg::default())?;
         Ok(Self {
-            state: rec
-                .add_channel("/flight/state", "paradyn.FlightState", &state_schema)
-                .map_err(out)?,
-            aero: rec
-                .add_channel("/flight/aero", "paradyn.FlightAero", &aero_schema)
-                .map_err(out)?,
-            tf: rec
-                .add_foxglove_channel("/tf", foxglove::FRAME_TRANSFORM)
-                .map_err(out)?,
-            log: rec
-                .add_foxglove_channel("/log", foxglove::LOG)
-                .map_err(out)?,
-            scene: crate::scene::SceneChannels::open(rec, geometry).map_err(out)?,
+            state: rec.add_channel("/flight/state", "paradyn.FlightState", &state_schema)?,
+            aero: rec.add_channel("/flight/aero", "paradyn.FlightAero", &aero_schema)?,
+            tf: rec.add_foxglove_channel("/tf", foxglove::FRAME_TRANSFORM)?,
+            log: RunLog::open(rec, "paradyn")?,
+            scene: crate::scene::SceneChannels::open(rec, geometry)?,
         })
     }
 
@@ -188,16 +176,12 @@ impl FlightChannels {
 
     /// The `/log` channel.
     pub fn log_channel(&self) -> ChannelId {
-        self.log
+        self.log.channel()
     }
 
     /// Write a `/log` message.
     pub fn log(&self, rec: &mut McapRecorder, t: f64, level: LogLevel, msg: &str) {
-        let _ = rec.write(
-            self.log,
-            ns_from_secs(t),
-            &Log::new(rec.stamp(t), level, "paradyn", msg),
-        );
+        self.log.write(rec, t, level, msg);
     }
 }
 
@@ -301,10 +285,8 @@ pub fn write_flight_tables(
     rows: &[Row],
     output: &OutputParams,
 ) -> Result<(), SimError> {
-    let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
     let table: Vec<Vec<f64>> = rows.iter().map(TableRow::cells).collect();
-    paradyn_record::csv::write_table(ctx.path("trajectory.csv"), Row::COLUMNS, &table)
-        .map_err(out)?;
+    paradyn_record::csv::write_table(ctx.path("trajectory.csv"), Row::COLUMNS, &table)?;
     if let Some(o) = &output.geodetic_origin {
         write_trajectory_kml(ctx, rows, o)?;
     }
@@ -312,7 +294,7 @@ pub fn write_flight_tables(
         return Ok(());
     }
     for p in flight_plots(rows) {
-        p.render(&ctx.out_dir).map_err(out)?;
+        p.render(&ctx.out_dir)?;
     }
     Ok(())
 }
@@ -442,7 +424,7 @@ impl FlightSummary {
             max_line_load_time_s: outcome.max_line_force_time_s,
             line_stretch_time_s: outcome.line_stretch_time_s,
             release_altitude_m: inputs.flight.release_altitude_m(),
-            deployment: outcome.deployment.clone(),
+            deployment: outcome.deployment,
             steps: outcome.steps,
             rejected_steps: outcome.rejected_steps,
             rhs_evaluations: outcome.rhs_evaluations,

@@ -3,12 +3,13 @@
 //! snapshots (`.vti` + `fluid.pvd`).
 
 use paradyn_record::csv::{CsvWriter, TableRow};
-use paradyn_record::mcap::foxglove::{self, Log, LogLevel};
+use paradyn_record::mcap::foxglove::{self, LogLevel};
 use paradyn_record::mcap::{ns_from_secs, schema_from_example, ChannelId, McapRecorder};
 use paradyn_record::vtk::{write_vtu, DataArray, Encoding, PvdSeries, UnstructuredMesh};
 use serde::{Deserialize, Serialize};
 
 use crate::fsi::{FsiStep, FsiSystem};
+use crate::recorder::RunLog;
 use crate::{RunContext, SimError};
 
 paradyn_record::table_row! {
@@ -130,7 +131,7 @@ pub struct FsiRecorder {
     /// The MCAP record.
     pub rec: McapRecorder,
     state_ch: ChannelId,
-    log_ch: ChannelId,
+    log: RunLog,
     /// `/scene`: the FEM mesh at each canopy snapshot (shared with a flight record's).
     scene_ch: ChannelId,
     csv: CsvWriter,
@@ -140,25 +141,20 @@ pub struct FsiRecorder {
     fluid_k: usize,
 }
 
-fn out(e: paradyn_record::Error) -> SimError {
-    SimError::Output(e.to_string())
-}
-
 /// Register `/fsi/state` in `rec` (a resumed record copies messages onto it).
 pub fn state_channel(rec: &mut McapRecorder) -> Result<ChannelId, SimError> {
     rec.add_channel(
         "/fsi/state",
         "paradyn.FsiState",
-        &schema_from_example("paradyn.FsiState", &FsiRow::default()).map_err(out)?,
+        &schema_from_example("paradyn.FsiState", &FsiRow::default())?,
     )
-    .map_err(out)
+    .map_err(SimError::from)
 }
 
 impl FsiRecorder {
     /// Open `run.mcap` (with the resolved config) and the CSV `csv_name`; create `vtk/`.
     pub fn open(ctx: &RunContext, resolved_toml: &str, csv_name: &str) -> Result<Self, SimError> {
-        let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
-        rec.config_toml(resolved_toml).map_err(out)?;
+        let rec = crate::recorder::create(ctx, resolved_toml, None)?;
         Self::attach(ctx, rec, csv_name, None)
     }
 
@@ -172,21 +168,17 @@ impl FsiRecorder {
         log: Option<ChannelId>,
     ) -> Result<Self, SimError> {
         let state_ch = state_channel(&mut rec)?;
-        let log_ch = match log {
-            Some(c) => c,
-            None => rec
-                .add_foxglove_channel("/log", foxglove::LOG)
-                .map_err(out)?,
+        let log = match log {
+            Some(c) => RunLog::shared(c, "paradyn.fsi"),
+            None => RunLog::open(&mut rec, "paradyn.fsi")?,
         };
-        let scene_ch = rec
-            .add_foxglove_channel("/scene", foxglove::SCENE_UPDATE)
-            .map_err(out)?;
-        let csv = CsvWriter::create(ctx.path(csv_name), COLUMNS).map_err(out)?;
+        let scene_ch = rec.add_foxglove_channel("/scene", foxglove::SCENE_UPDATE)?;
+        let csv = CsvWriter::create(ctx.path(csv_name), COLUMNS)?;
         std::fs::create_dir_all(ctx.path("vtk")).map_err(|e| SimError::Output(e.to_string()))?;
         Ok(Self {
             rec,
             state_ch,
-            log_ch,
+            log,
             scene_ch,
             csv,
             canopy_pvd: PvdSeries::new(ctx.path("canopy.pvd")),
@@ -216,10 +208,10 @@ impl FsiRecorder {
         rows: &[FsiRow],
     ) -> Result<(), SimError> {
         for r in rows {
-            self.csv.write_row(&r.cells()).map_err(out)?;
+            self.csv.write_row(&r.cells())?;
         }
-        self.canopy_pvd = PvdSeries::resumed(ctx.path("canopy.pvd"), state.canopy).map_err(out)?;
-        self.fluid_pvd = PvdSeries::resumed(ctx.path("fluid.pvd"), state.fluid).map_err(out)?;
+        self.canopy_pvd = PvdSeries::resumed(ctx.path("canopy.pvd"), state.canopy)?;
+        self.fluid_pvd = PvdSeries::resumed(ctx.path("fluid.pvd"), state.fluid)?;
         self.canopy_k = state.canopy_k;
         self.fluid_k = state.fluid_k;
         Ok(())
@@ -227,19 +219,15 @@ impl FsiRecorder {
 
     /// Record one row.
     pub fn row(&mut self, row: &FsiRow) -> Result<(), SimError> {
-        self.csv.write_row(&row.cells()).map_err(out)?;
+        self.csv.write_row(&row.cells())?;
         self.rec
             .write(self.state_ch, ns_from_secs(row.t_s), row)
-            .map_err(out)
+            .map_err(SimError::from)
     }
 
     /// A message on `/log`.
     pub fn log(&mut self, t: f64, level: LogLevel, msg: &str) {
-        let _ = self.rec.write(
-            self.log_ch,
-            ns_from_secs(t),
-            &Log::new(self.rec.stamp(t), level, "paradyn.fsi", msg.to_string()),
-        );
+        self.log.write(&mut self.rec, t, level, msg);
     }
 
     /// A canopy snapshot (`vtk/canopy_NNNN.vtu`) with node velocities and, per cell, the
@@ -269,17 +257,14 @@ impl FsiRecorder {
                 DataArray::vector("wrinkle_direction", &dirs),
             ],
             Encoding::Base64,
-        )
-        .map_err(out)?;
+        )?;
         self.canopy_k += 1;
-        self.canopy_pvd
-            .push(sys.time_s(), format!("vtk/{name}"))
-            .map_err(out)?;
+        self.canopy_pvd.push(sys.time_s(), format!("vtk/{name}"))?;
         let t = sys.time_s();
         let scene = crate::scene::fem_scene(self.rec.stamp(t), &pts, m);
         self.rec
             .write(self.scene_ch, paradyn_record::mcap::ns_from_secs(t), &scene)
-            .map_err(out)
+            .map_err(SimError::from)
     }
 
     /// A fluid snapshot (`vtk/fluid_NNNN.vti`).
@@ -296,12 +281,12 @@ impl FsiRecorder {
     /// Flush the CSV and finish the MCAP (summary, CRCs).
     pub fn finish(self) -> Result<(), SimError> {
         let mut rec = self.detach()?;
-        rec.finish().map_err(out)
+        rec.finish().map_err(SimError::from)
     }
 
     /// Flush the CSV and hand back the MCAP recorder, still open.
     pub fn detach(self) -> Result<McapRecorder, SimError> {
-        self.csv.finish().map_err(out)?;
+        self.csv.finish()?;
         Ok(self.rec)
     }
 }

@@ -21,6 +21,7 @@ pub mod fsi;
 pub mod fsi_loop;
 pub mod fsi_out;
 pub mod params;
+pub mod recorder;
 pub mod scenario;
 pub mod scene;
 pub mod setup;

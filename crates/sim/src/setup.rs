@@ -162,6 +162,48 @@ fn unknown_builtin(key: &str, name: &str, known: &str) -> InputError {
     )
 }
 
+/// The default payload's surface for `coeffs.body` (`meshes/payload.msh`): the `payload`
+/// section's cylinder of `diameter_m` and `length_m` with a conical nose of a quarter of the
+/// length (the solid that the default inertia is computed for), the nose towards -z, the
+/// origin at the centre of mass (half the length from the nose, as the flight model places
+/// it), 32 nodes around and 17 rings on the cylinder.
+pub fn payload_mesh(p: &paradyn_flight::PayloadParams) -> Mesh {
+    paradyn_canopy::payload_body(
+        p.length_m,
+        p.diameter_m,
+        0.25 * p.length_m,
+        0.5 * p.length_m,
+        32,
+        17,
+    )
+}
+
+/// Read a mesh file by its extension: Gmsh `.msh`, VTK `.vtu` (ASCII) or LS-DYNA
+/// `.k`/`.key`/`.dyn`, checked ([`paradyn_canopy::Mesh::check`]); `key` is the config key
+/// that named it (in the messages of an unreadable file or an unknown extension). Returns the
+/// file's name as shown in messages and the mesh.
+pub fn read_mesh_file(key: &str, path: &std::path::Path) -> Result<(String, Mesh), InputError> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError::new(key, format!("cannot read `{name}`: {e}")))?;
+    let mesh = if name.ends_with(".msh") {
+        read_gmsh(&text, &name)?
+    } else if name.ends_with(".vtu") {
+        read_vtu(&text, &name)?
+    } else if name.ends_with(".k") || name.ends_with(".key") || name.ends_with(".dyn") {
+        read_lsdyna(&text, &name)?
+    } else {
+        return Err(InputError::new(
+            key,
+            format!(
+                "`{name}`: expected a Gmsh `.msh`, VTK `.vtu` or LS-DYNA `.k`/`.key`/`.dyn` file"
+            ),
+        ));
+    };
+    mesh.check().map_err(|r| InputError::new(name.clone(), r))?;
+    Ok((name, mesh))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -223,46 +265,4 @@ mod tests {
             .collect();
         assert!(bad.is_empty(), "{}", bad.join("\n"));
     }
-}
-
-/// The default payload's surface for `coeffs.body` (`meshes/payload.msh`): the `payload`
-/// section's cylinder of `diameter_m` and `length_m` with a conical nose of a quarter of the
-/// length (the solid that the default inertia is computed for), the nose towards -z, the
-/// origin at the centre of mass (half the length from the nose, as the flight model places
-/// it), 32 nodes around and 17 rings on the cylinder.
-pub fn payload_mesh(p: &paradyn_flight::PayloadParams) -> Mesh {
-    paradyn_canopy::payload_body(
-        p.length_m,
-        p.diameter_m,
-        0.25 * p.length_m,
-        0.5 * p.length_m,
-        32,
-        17,
-    )
-}
-
-/// Read a mesh file by its extension: Gmsh `.msh`, VTK `.vtu` (ASCII) or LS-DYNA
-/// `.k`/`.key`/`.dyn`, checked ([`paradyn_canopy::Mesh::check`]); `key` is the config key
-/// that named it (in the messages of an unreadable file or an unknown extension). Returns the
-/// file's name as shown in messages and the mesh.
-pub fn read_mesh_file(key: &str, path: &std::path::Path) -> Result<(String, Mesh), InputError> {
-    let name = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| InputError::new(key, format!("cannot read `{name}`: {e}")))?;
-    let mesh = if name.ends_with(".msh") {
-        read_gmsh(&text, &name)?
-    } else if name.ends_with(".vtu") {
-        read_vtu(&text, &name)?
-    } else if name.ends_with(".k") || name.ends_with(".key") || name.ends_with(".dyn") {
-        read_lsdyna(&text, &name)?
-    } else {
-        return Err(InputError::new(
-            key,
-            format!(
-                "`{name}`: expected a Gmsh `.msh`, VTK `.vtu` or LS-DYNA `.k`/`.key`/`.dyn` file"
-            ),
-        ));
-    };
-    mesh.check().map_err(|r| InputError::new(name.clone(), r))?;
-    Ok((name, mesh))
 }

@@ -19,7 +19,6 @@ pub(crate) fn write_snapshot(
     k: usize,
     pvd: &mut PvdSeries,
 ) -> Result<(), SimError> {
-    let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
     let f = cell_fields(fluid.grid(), fluid.state());
     // ImageData for a uniform grid, RectilinearGrid (its face coordinates) for a stretched one.
     let name = format!("fluid_{k:04}.{}", if f.uniform { "vti" } else { "vtr" });
@@ -45,8 +44,7 @@ pub(crate) fn write_snapshot(
             &arrays,
             &[],
             Encoding::Base64,
-        )
-        .map_err(out)?;
+        )?;
     } else {
         let o = fluid.state().origin_m;
         let faces: [Vec<f64>; 3] = std::array::from_fn(|d| {
@@ -67,9 +65,8 @@ pub(crate) fn write_snapshot(
             &arrays,
             &[],
             Encoding::Base64,
-        )
-        .map_err(out)?;
+        )?;
     }
     pvd.push(fluid.state().t_s, format!("vtk/{name}"))
-        .map_err(out)
+        .map_err(SimError::from)
 }

@@ -541,7 +541,6 @@ impl Scenario for CoeffsScenario {
         loaded: &Loaded<Config>,
         ctx: &RunContext,
     ) -> Result<CoeffsSummary, SimError> {
-        let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
         let cfg = &loaded.config;
         let cp = &cfg.coeffs;
         let start = std::time::Instant::now();
@@ -599,8 +598,7 @@ impl Scenario for CoeffsScenario {
             paradyn_record::rundir::write_atomic(
                 &ctx.path("payload-coefficients.csv"),
                 t.as_bytes(),
-            )
-            .map_err(out)?;
+            )?;
         }
         if body.is_none() {
             let mut table = String::from(
@@ -618,8 +616,7 @@ impl Scenario for CoeffsScenario {
             paradyn_record::rundir::write_atomic(
                 &ctx.path("canopy-coefficients.csv"),
                 table.as_bytes(),
-            )
-            .map_err(out)?;
+            )?;
         }
         let cols = [
             "alpha_deg",
@@ -638,7 +635,7 @@ impl Scenario for CoeffsScenario {
             "window_start_s",
             "window_end_s",
         ];
-        let mut csv = CsvWriter::create(ctx.path("coefficients.csv"), &cols).map_err(out)?;
+        let mut csv = CsvWriter::create(ctx.path("coefficients.csv"), &cols)?;
         for r in &results {
             csv.write_row(&[
                 r.alpha_deg,
@@ -656,10 +653,9 @@ impl Scenario for CoeffsScenario {
                 if r.settled { 1.0 } else { 0.0 },
                 r.window_start_s,
                 r.window_end_s,
-            ])
-            .map_err(out)?;
+            ])?;
         }
-        csv.finish().map_err(out)?;
+        csv.finish()?;
         if cfg.output.plots && results.len() > 1 {
             let p = |f: &dyn Fn(&AngleResult) -> f64| -> Vec<(f64, f64)> {
                 results.iter().map(|r| (r.alpha_deg, f(r))).collect()
@@ -696,8 +692,7 @@ impl Scenario for CoeffsScenario {
                         y_errors: &[errors],
                         ..Default::default()
                     },
-                )
-                .map_err(out)?;
+                )?;
             }
         }
         // Static stability from the slope at the smallest non-negative angle.

@@ -130,15 +130,14 @@ struct ResumedRecord {
     previous: std::path::PathBuf,
 }
 
-/// Create a drop's `run.mcap` on the clock of `output.release_time_utc` (else the record
-/// being resumed's, else the wall clock now).
+/// Create a drop's `run.mcap` ([`crate::recorder::create`]) on the clock of
+/// `output.release_time_utc` (else the record being resumed's, else the wall clock now).
 fn create_flight_record(
     ctx: &RunContext,
-    output: &crate::params::OutputParams,
+    loaded: &Loaded<Config>,
     resumed: Option<&ResumedRecord>,
 ) -> Result<McapRecorder, SimError> {
-    let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
-    let epoch_s = match output.release_time_s()? {
+    let epoch_s = match loaded.config.output.release_time_s()? {
         Some(t) => t,
         None => match resumed {
             Some(r) => paradyn_record::mcap::inspect(&r.previous)
@@ -149,9 +148,7 @@ fn create_flight_record(
                 .map_or(0, |d| d.as_secs()),
         },
     };
-    let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
-    rec.set_epoch(epoch_s).map_err(out)?;
-    Ok(rec)
+    crate::recorder::create(ctx, &loaded.resolved_toml, Some(epoch_s))
 }
 
 impl ResumedRecord {
@@ -452,7 +449,6 @@ impl Scenario for DropScenario {
             return run_fsi_drop(inputs, loaded, ctx);
         }
         let start = Instant::now();
-        let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
         let model = inputs.model();
         // A resumed run: the checkpoint's state (None: from release).
         let resumed = match &ctx.resume {
@@ -466,9 +462,9 @@ impl Scenario for DropScenario {
             Some(_) => Some(ResumedRecord::move_aside(ctx)?),
             None => None,
         };
-        let mut rec = create_flight_record(ctx, &loaded.config.output, moved.as_ref())?;
+        let mut rec = create_flight_record(ctx, loaded, moved.as_ref())?;
         let geometry = crate::scene::SceneGeometry::of(&loaded.config, &inputs);
-        let ch = FlightChannels::open(&mut rec, &loaded.resolved_toml, geometry)?;
+        let ch = FlightChannels::open(&mut rec, geometry)?;
         match (&resumed, moved) {
             (Some(ck), Some(moved)) => {
                 // The record up to the checkpoint, as the first run wrote it.
@@ -517,7 +513,7 @@ impl Scenario for DropScenario {
             None => simulate(&model, &inputs.flight, |s| obs.observe(&mut rec, s)),
         };
         if let Some(e) = obs.write_error.take() {
-            return Err(out(e));
+            return Err(e.into());
         }
         let fault_checkpoint_t = match outcome.reason {
             StopReason::NonFinite { .. } => obs.write_last_good()?,
@@ -546,7 +542,7 @@ impl Scenario for DropScenario {
             );
         }
         ch.log(&mut rec, rows.last().map_or(0.0, |r| r.t_s), level, &msg);
-        rec.finish().map_err(out)?;
+        rec.finish()?;
         write_flight_tables(ctx, &rows, &loaded.config.output)?;
         ctx.write_json("summary.json", &summary)?;
         if !matches!(

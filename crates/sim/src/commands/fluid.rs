@@ -5,13 +5,14 @@
 
 use paradyn_core::InputError;
 use paradyn_fluid::{lineout, Flow, Problem, Setup};
-use paradyn_record::mcap::foxglove::{self, Log, LogLevel, Time};
-use paradyn_record::mcap::{ns_from_secs, schema_from_example, McapRecorder};
+use paradyn_record::mcap::foxglove::LogLevel;
+use paradyn_record::mcap::{ns_from_secs, schema_from_example};
 use paradyn_record::plot::Series;
 use paradyn_record::vtk::PvdSeries;
 use serde::Serialize;
 
 use crate::params::FluidConfig;
+use crate::recorder::{self, RunLog};
 use crate::snapshots::{snapshot_due, write_snapshot};
 use crate::{Loaded, RunContext, Scenario, SimError};
 
@@ -79,21 +80,14 @@ impl Scenario for FluidScenario {
         loaded: &Loaded<FluidConfig>,
         ctx: &RunContext,
     ) -> Result<FluidSummary, SimError> {
-        let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
         let cfg = &loaded.config;
-        let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
-        rec.config_toml(&loaded.resolved_toml).map_err(out)?;
-        let diag_ch = rec
-            .add_channel(
-                "/fluid/diagnostics",
-                "paradyn.FluidDiagnostics",
-                &schema_from_example("paradyn.FluidDiagnostics", &DiagMsg::default())
-                    .map_err(out)?,
-            )
-            .map_err(out)?;
-        let log_ch = rec
-            .add_foxglove_channel("/log", foxglove::LOG)
-            .map_err(out)?;
+        let mut rec = recorder::create(ctx, &loaded.resolved_toml, None)?;
+        let diag_ch = rec.add_channel(
+            "/fluid/diagnostics",
+            "paradyn.FluidDiagnostics",
+            &schema_from_example("paradyn.FluidDiagnostics", &DiagMsg::default())?,
+        )?;
+        let log = RunLog::open(&mut rec, "paradyn.fluid")?;
         let snaps = cfg.output.vtk_snapshots;
         let mut pvd = PvdSeries::new(ctx.path("fluid.pvd"));
         if snaps > 0 {
@@ -124,7 +118,7 @@ impl Scenario for FluidScenario {
                     min_p: d.min_p,
                 };
                 if let Err(e) = rec.write(diag_ch, ns_from_secs(t), &m) {
-                    err = Some(out(e));
+                    err = Some(e.into());
                     return Flow::Stop;
                 }
             }
@@ -158,8 +152,7 @@ impl Scenario for FluidScenario {
             .iter()
             .map(|r| r.to_vec())
             .collect();
-        paradyn_record::csv::write_table(ctx.path("lineout.csv"), &["x", "rho", "u", "p"], &rows)
-            .map_err(out)?;
+        paradyn_record::csv::write_table(ctx.path("lineout.csv"), &["x", "rho", "u", "p"], &rows)?;
         if let Problem::Riemann(rp) = &cfg.problem {
             if cfg.output.plots && rp.grid_velocity_mps == 0.0 && fluid.state().t_s > 0.0 {
                 riemann_plots(ctx, rp, cfg.fluid.gamma, fluid.state().t_s, &rows)?;
@@ -182,12 +175,8 @@ impl Scenario for FluidScenario {
         } else {
             LogLevel::Info
         };
-        let _ = rec.write(
-            log_ch,
-            ns_from_secs(t),
-            &Log::new(Time::from_secs(t), level, "paradyn.fluid", msg.clone()),
-        );
-        rec.finish().map_err(out)?;
+        log.write(&mut rec, t, level, &msg);
+        rec.finish()?;
         let summary = FluidSummary {
             problem: problem_kind(&cfg.problem),
             cells: report.cells,

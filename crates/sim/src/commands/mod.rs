@@ -8,25 +8,25 @@
 use crate::scenario::{launch, Finished, Host, Scenario};
 use crate::{ConfigSource, SimError};
 
-pub mod coeffs;
-pub mod drop;
-pub mod fluid;
-pub mod inflate;
-pub mod mesh;
-pub mod planning;
-pub mod stability;
+/// The registry: each line names a command module and its scenario(s). It declares the
+/// module and puts the scenarios in [`ALL`], in `--help` order.
+macro_rules! registry {
+    ($($module:ident => $($scenario:ident),+;)+) => {
+        $(pub mod $module;)+
+        /// Every command but `resume` and `inspect` (which the binary owns), in `--help` order.
+        pub const ALL: &[Command] = &[$($(Command::of::<$module::$scenario>(),)+)+];
+    };
+}
 
-/// Every command but `resume` and `inspect` (which the binary owns), in `--help` order.
-pub const ALL: &[Command] = &[
-    Command::of::<drop::DropScenario>(),
-    Command::of::<inflate::InflateScenario>(),
-    Command::of::<coeffs::CoeffsScenario>(),
-    Command::of::<fluid::FluidScenario>(),
-    Command::of::<mesh::MeshScenario>(),
-    Command::of::<stability::StabilityScenario>(),
-    Command::of::<planning::CarpScenario>(),
-    Command::of::<planning::DispersionScenario>(),
-];
+registry! {
+    drop => DropScenario;
+    inflate => InflateScenario;
+    coeffs => CoeffsScenario;
+    fluid => FluidScenario;
+    mesh => MeshScenario;
+    stability => StabilityScenario;
+    planning => CarpScenario, DispersionScenario;
+}
 
 /// A registered command.
 #[derive(Clone, Copy)]

@@ -10,7 +10,7 @@ use paradyn_planning::{
     classify, failure_message, run_dispersion_planned, solve_carp, DropCase, LandingStatus,
     PlanningError, RunRecord,
 };
-use paradyn_record::mcap::foxglove::{self, Log, LogLevel, Time};
+use paradyn_record::mcap::foxglove::LogLevel;
 use paradyn_record::mcap::{ns_from_secs, schema_for_numbers, ChannelId, McapRecorder};
 use paradyn_record::plot::{scatter_plot, Ellipse, ScatterPlot, Series};
 use serde::Serialize;
@@ -18,6 +18,7 @@ use serde_json::json;
 
 use crate::flight_out::{write_flight_tables, FlightChannels};
 use crate::params::Config;
+use crate::recorder::{self, RunLog};
 use crate::setup::read_flight_inputs;
 use crate::{Loaded, RunContext, Scenario, SimError};
 
@@ -40,25 +41,12 @@ fn planning_error(e: PlanningError) -> SimError {
     }
 }
 
-fn out(e: paradyn_record::Error) -> SimError {
-    SimError::Output(e.to_string())
-}
-
 /// Finalise the record and the summary of a failed planning run, and map the error.
 fn fail(ctx: &RunContext, mut rec: McapRecorder, log: ChannelId, e: PlanningError) -> SimError {
     let msg = e.to_string();
-    let _ = rec.write(
-        log,
-        0,
-        &Log::new(
-            Time::from_ns(0),
-            LogLevel::Error,
-            "paradyn.planning",
-            msg.clone(),
-        ),
-    );
+    RunLog::shared(log, "paradyn.planning").write(&mut rec, 0.0, LogLevel::Error, &msg);
     if let Err(e) = rec.finish() {
-        return out(e);
+        return e.into();
     }
     if let Err(e) = ctx.write_json("summary.json", &json!({ "error": msg })) {
         return e;
@@ -121,9 +109,9 @@ impl Scenario for CarpScenario {
         let params = &loaded.config.carp;
         ctx.progress.start("carp", params.max_iterations as f64);
         let progress = |n: usize| ctx.progress.update(n as f64, &format!("{n} flights"));
-        let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
+        let mut rec = recorder::create(ctx, &loaded.resolved_toml, None)?;
         let geometry = crate::scene::SceneGeometry::of(&loaded.config, &case);
-        let ch = FlightChannels::open(&mut rec, &loaded.resolved_toml, geometry)?;
+        let ch = FlightChannels::open(&mut rec, geometry)?;
         let report = match solve_carp(&case, params, &progress, &ctx.interrupt) {
             Ok(r) => r,
             Err(e) => return Err(fail(ctx, rec, ch.log_channel(), e)),
@@ -155,7 +143,7 @@ impl Scenario for CarpScenario {
             }
         });
         if let Some(e) = werr {
-            return Err(out(e));
+            return Err(e.into());
         }
         let msg = format!(
             "release point [{:.2}, {:.2}] m, miss {:.3} m after {} iterations",
@@ -173,7 +161,7 @@ impl Scenario for CarpScenario {
         if let Some(f) = &failure {
             ch.log(&mut rec, outcome.final_state.t, LogLevel::Error, f);
         }
-        rec.finish().map_err(out)?;
+        rec.finish()?;
         write_flight_tables(ctx, &rows, &loaded.config.output)?;
         ctx.write_json("carp.json", &report)?;
         let summary = CarpRunSummary {
@@ -244,11 +232,8 @@ impl Scenario for DispersionScenario {
                     .update(n as f64, &format!("{n}/{} drops", params.runs));
             }
         };
-        let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
-        rec.config_toml(&loaded.resolved_toml).map_err(out)?;
-        let log_ch = rec
-            .add_foxglove_channel("/log", foxglove::LOG)
-            .map_err(out)?;
+        let mut rec = recorder::create(ctx, &loaded.resolved_toml, None)?;
+        let log = RunLog::open(&mut rec, "paradyn.dispersion")?;
         let report = match run_dispersion_planned(
             &case,
             params,
@@ -257,19 +242,15 @@ impl Scenario for DispersionScenario {
             &ctx.interrupt,
         ) {
             Ok(r) => r,
-            Err(e) => return Err(fail(ctx, rec, log_ch, e)),
+            Err(e) => return Err(fail(ctx, rec, log.channel(), e)),
         };
         // Every failed run at WARNING, with its reason and inputs.
         for r in report.records.iter().filter(|r| r.status.is_failure()) {
-            let _ = rec.write(
-                log_ch,
-                ns_from_secs(r.end_time_s),
-                &Log::new(
-                    Time::from_ns(ns_from_secs(r.end_time_s)),
-                    LogLevel::Warning,
-                    "paradyn.dispersion",
-                    failure_message(r),
-                ),
+            log.write(
+                &mut rec,
+                r.end_time_s,
+                LogLevel::Warning,
+                &failure_message(r),
             );
         }
         // One message per run on /dispersion/landing, stamped with its end time; `status` is
@@ -284,13 +265,11 @@ impl Scenario for DispersionScenario {
             "descent_rate_mps",
             "end_time_s",
         ];
-        let ch = rec
-            .add_channel(
-                "/dispersion/landing",
-                "paradyn.Landing",
-                &schema_for_numbers("paradyn.Landing", &fields),
-            )
-            .map_err(out)?;
+        let ch = rec.add_channel(
+            "/dispersion/landing",
+            "paradyn.Landing",
+            &schema_for_numbers("paradyn.Landing", &fields),
+        )?;
         let mut csv = String::from(RunRecord::CSV_HEADER);
         csv.push('\n');
         let mut pts = Vec::new();
@@ -328,11 +307,9 @@ impl Scenario for DispersionScenario {
                 ch,
                 ns_from_secs(r.end_time_s),
                 &serde_json::Value::Object(m),
-            )
-            .map_err(out)?;
+            )?;
         }
-        paradyn_record::rundir::write_atomic(&ctx.path("landings.csv"), csv.as_bytes())
-            .map_err(out)?;
+        paradyn_record::rundir::write_atomic(&ctx.path("landings.csv"), csv.as_bytes())?;
         let msg = format!(
             "{} of {} runs landed; failed: {} inverted, {} out of the descent-rate band, {} \
              diverged, {} at max time ({:.2} % of the completed runs; at most {:.2} % allowed)",
@@ -352,20 +329,15 @@ impl Scenario for DispersionScenario {
         } else {
             LogLevel::Info
         };
-        let _ = rec.write(
-            log_ch,
-            0,
-            &Log::new(Time::from_ns(0), level, "paradyn.dispersion", msg.clone()),
-        );
-        rec.finish().map_err(out)?;
+        log.write(&mut rec, 0.0, level, &msg);
+        rec.finish()?;
         if let Some(g) = &report.geojson {
             ctx.write_json("landings.geojson", g)?;
             paradyn_record::kml::write_geojson_as_kml(
                 ctx.path("landings.kml"),
                 "paradyn dispersion: landings, mean, target, 1-2-3 sigma ellipses",
                 g,
-            )
-            .map_err(out)?;
+            )?;
         }
         if loaded.config.output.plots && !pts.is_empty() {
             let labels: Vec<String> = report
@@ -424,8 +396,7 @@ impl Scenario for DispersionScenario {
                     equal_aspect: true,
                     size: paradyn_record::plot::DEFAULT_SIZE,
                 },
-            )
-            .map_err(out)?;
+            )?;
         }
         let summary = DispersionRunSummary {
             dispersion: report.summary(),

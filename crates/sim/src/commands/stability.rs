@@ -6,14 +6,15 @@
 use paradyn_core::InputError;
 use paradyn_flight::TableLoads;
 use paradyn_record::csv::{Cell, CsvWriter};
-use paradyn_record::mcap::foxglove::{self, Log, LogLevel, Time};
-use paradyn_record::mcap::{ns_from_secs, schema_for_numbers, McapRecorder};
+use paradyn_record::mcap::foxglove::LogLevel;
+use paradyn_record::mcap::{ns_from_secs, schema_for_numbers};
 use paradyn_record::plot::{line_plot, Series};
 use paradyn_stability::{GustSeries, StabilityError, StabilityReport};
 use serde::Serialize;
 use serde_json::json;
 
 use crate::params::Config;
+use crate::recorder::{self, RunLog};
 use crate::setup::read_flight_inputs;
 use crate::{Loaded, RunContext, Scenario, SimError};
 
@@ -131,34 +132,21 @@ impl Scenario for StabilityScenario {
         loaded: &Loaded<Config>,
         ctx: &RunContext,
     ) -> Result<StabilityRunSummary, SimError> {
-        let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
-        let mut rec = McapRecorder::create(ctx.path("run.mcap")).map_err(out)?;
-        rec.config_toml(&loaded.resolved_toml).map_err(out)?;
-        let log_ch = rec
-            .add_foxglove_channel("/log", foxglove::LOG)
-            .map_err(out)?;
+        let mut rec = recorder::create(ctx, &loaded.resolved_toml, None)?;
+        let log = RunLog::open(&mut rec, "paradyn.stability")?;
         let report = match run.result {
             Ok(r) => r,
             Err(e) => {
                 let msg = e.to_string();
-                let _ = rec.write(
-                    log_ch,
-                    0,
-                    &Log::new(
-                        Time::from_ns(0),
-                        LogLevel::Error,
-                        "paradyn.stability",
-                        msg.clone(),
-                    ),
-                );
-                rec.finish().map_err(out)?;
+                log.write(&mut rec, 0.0, LogLevel::Error, &msg);
+                rec.finish()?;
                 let summary = json!({ "error": msg, "wall_time_s": run.wall_time_s });
                 ctx.write_json("summary.json", &summary)?;
                 return Err(SimError::Failed(msg));
             }
         };
         // Time series: CSV, MCAP (one channel per gust and model) and plots.
-        let mut csv = CsvWriter::create(ctx.path("gust_response.csv"), &COLUMNS).map_err(out)?;
+        let mut csv = CsvWriter::create(ctx.path("gust_response.csv"), &COLUMNS)?;
         let fields: Vec<&str> = COLUMNS[2..].to_vec();
         let schema = schema_for_numbers("paradyn.GustResponse", &fields);
         let plots = loaded.config.output.plots;
@@ -170,20 +158,18 @@ impl Scenario for StabilityScenario {
                 ("linear_5dof", &g.linear_5dof),
             ] {
                 let topic = format!("/stability/gust_{}mps/{model}", label(a));
-                let ch = rec
-                    .add_channel(&topic, "paradyn.GustResponse", &schema)
-                    .map_err(out)?;
+                let ch = rec.add_channel(&topic, "paradyn.GustResponse", &schema)?;
                 for i in 0..s.t_s.len() {
                     let r = row(s, i);
                     let mut cells = vec![Cell::Num(a), Cell::Str(model)];
                     cells.extend(r.iter().map(|&x| Cell::Num(x)));
-                    csv.write_cells(&cells).map_err(out)?;
+                    csv.write_cells(&cells)?;
                     let msg: serde_json::Map<String, serde_json::Value> = fields
                         .iter()
                         .zip(r.iter())
                         .map(|(k, v)| (k.to_string(), json!(v)))
                         .collect();
-                    rec.write(ch, ns_from_secs(s.t_s[i]), &msg).map_err(out)?;
+                    rec.write(ch, ns_from_secs(s.t_s[i]), &msg)?;
                 }
             }
             if !plots {
@@ -211,8 +197,7 @@ impl Scenario for StabilityScenario {
                         points: &p5,
                     },
                 ],
-            )
-            .map_err(out)?;
+            )?;
             let sd = |s: &GustSeries| pts(s, |s, i| s.scanning_distance_m[i].unwrap_or(f64::NAN));
             let (sn, s5) = (sd(&g.nonlinear), sd(&g.linear_5dof));
             line_plot(
@@ -230,8 +215,7 @@ impl Scenario for StabilityScenario {
                         points: &s5,
                     },
                 ],
-            )
-            .map_err(out)?;
+            )?;
             for (body, f) in [("parachute", 0usize), ("payload", 1usize)] {
                 let get = |series: &GustSeries, k: usize| {
                     pts(series, |s, i| match (f, k) {
@@ -266,11 +250,10 @@ impl Scenario for StabilityScenario {
                     "time [s]",
                     "angle [deg]",
                     &series,
-                )
-                .map_err(out)?;
+                )?;
             }
         }
-        csv.finish().map_err(out)?;
+        csv.finish()?;
         let sm = &report.summary;
         let (level, msg) = if sm.stable {
             (
@@ -308,17 +291,12 @@ impl Scenario for StabilityScenario {
                 ),
             )
         };
-        let _ = rec.write(
-            log_ch,
-            0,
-            &Log::new(Time::from_ns(0), level, "paradyn.stability", msg),
-        );
-        rec.finish().map_err(out)?;
+        log.write(&mut rec, 0.0, level, &msg);
+        rec.finish()?;
         paradyn_record::rundir::write_atomic(
             &ctx.path("stability.json"),
             serde_json::to_string_pretty(&report).unwrap().as_bytes(),
-        )
-        .map_err(out)?;
+        )?;
         let gusts = |f: &dyn Fn(&paradyn_stability::GustResponse) -> f64| {
             report.gust_responses.iter().map(f).collect::<Vec<_>>()
         };

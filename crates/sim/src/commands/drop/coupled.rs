@@ -382,7 +382,6 @@ pub(super) fn run_fsi_drop(
     let cfg = &loaded.config;
     let fidelity = cfg.flight.fidelity;
     let start = Instant::now();
-    let out = |e: paradyn_record::Error| SimError::Output(e.to_string());
     let model = inputs.model();
     // A resumed run: the checkpoint's state (None: from release).
     let resumed = match &ctx.resume {
@@ -402,9 +401,9 @@ pub(super) fn run_fsi_drop(
         Some(_) => Some(ResumedRecord::move_aside(ctx)?),
         None => None,
     };
-    let mut rec = super::create_flight_record(ctx, &loaded.config.output, moved.as_ref())?;
+    let mut rec = super::create_flight_record(ctx, loaded, moved.as_ref())?;
     let geometry = crate::scene::SceneGeometry::of(&loaded.config, &inputs);
-    let ch = FlightChannels::open(&mut rec, &loaded.resolved_toml, geometry)?;
+    let ch = FlightChannels::open(&mut rec, geometry)?;
     let name = match fidelity {
         Fidelity::Hybrid => "hybrid",
         _ => "fsi",
@@ -443,7 +442,7 @@ pub(super) fn run_fsi_drop(
         }),
     };
     if let Some(e) = obs.write_error.take() {
-        return Err(out(e));
+        return Err(e.into());
     }
     let mut ck = obs.checkpoints.take().expect("checkpoints set");
     if let Some(e) = ck.error.take() {
@@ -673,7 +672,7 @@ pub(super) fn run_fsi_drop(
             }
         };
         if let Some(e) = obs.write_error.take() {
-            return Err(out(e));
+            return Err(e.into());
         }
         if matches!(o3.reason, StopReason::NonFinite { .. }) {
             fault_checkpoint_t = obs.write_last_good()?;
@@ -723,7 +722,7 @@ pub(super) fn run_fsi_drop(
         );
     }
     ch.log(&mut rec, t_last, level, &msg);
-    rec.finish().map_err(out)?;
+    rec.finish()?;
     rows.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
     // A coupled-phase row at the hand-over instant gives way to the flight sample there.
     rows.dedup_by(|later, earlier| {
