@@ -123,6 +123,40 @@ pub fn case_ambient(inputs: &FlightInputs, z_m: f64, wind_mps: [f64; 3]) -> Ambi
     air_of(&a, wind_mps)
 }
 
+/// The wind of a coupled phase starting with O at `o_m` (z above ground) at time `t_s`: the
+/// case's mean wind there (constant + shear + tabulated or sounding profile, as the flight
+/// model sums them), without the gust and the turbulence. The fluid's far field is one
+/// uniform stream fixed when the coupled system is built (its density is the air's at the
+/// start too), so neither a gust nor turbulence, nor the change of the mean wind with
+/// altitude during the coupled phase, reaches the canopy; [`coupled_wind_note`] says so when
+/// the case has them.
+pub fn coupled_wind(inputs: &FlightInputs, t_s: f64, o_m: [f64; 3]) -> [f64; 3] {
+    let mut mean = inputs.wind.clone();
+    mean.gust = None;
+    mean.turbulence = None;
+    let field = paradyn_flight::WindField::new(&mean, inputs.wind_profile.clone(), 0.0);
+    field.velocity(t_s, &Vec3::from(o_m)).into()
+}
+
+/// The warning for a coupled phase whose case has a gust or turbulence (which it does not
+/// apply, [`coupled_wind`]); `None` when it has neither.
+pub fn coupled_wind_note(inputs: &FlightInputs) -> Option<String> {
+    let w = &inputs.wind;
+    let parts: Vec<&str> = [
+        (w.gust.is_some(), "wind.gust"),
+        (w.turbulence.is_some(), "wind.turbulence"),
+    ]
+    .into_iter()
+    .filter_map(|(on, k)| on.then_some(k))
+    .collect();
+    (!parts.is_empty()).then(|| {
+        format!(
+            "the coupled phase does not apply {} (its far field is the mean wind at its start)",
+            parts.join(" and ")
+        )
+    })
+}
+
 /// Atmosphere at a geometric altitude as the fluid's ambient air with a wind.
 pub fn ambient_at(altitude_m: f64, wind_mps: [f64; 3]) -> Ambient {
     air_of(&paradyn_flight::atmosphere::us76(altitude_m), wind_mps)
@@ -643,5 +677,57 @@ impl RigidPayload {
     /// The payload's angular velocity in world axes, rad/s.
     pub fn omega_w(&self) -> Vec3 {
         self.q * self.omega_b
+    }
+}
+
+#[cfg(test)]
+mod wind_tests {
+    use super::*;
+
+    /// Regression (issue 14): the coupled runs took only `wind.velocity_mps` and silently
+    /// dropped the shear (and a profile or sounding). The coupled phase's stream is the mean
+    /// wind at O: constant plus the power law `V_ref (z / z_ref)^p` at O's height, and not
+    /// the gust, which a warning names.
+    #[test]
+    fn the_coupled_wind_is_the_mean_wind_at_o_with_its_shear() {
+        let mut case = paradyn_planning::DropCase::paper_default();
+        case.wind = toml::from_str(
+            "velocity_mps = [1.0, 2.0, 0.0]\n\
+             [shear]\nlaw = \"power\"\nreference_velocity_mps = [5.0, -3.0]\n\
+             reference_height_m = 10.0\nexponent = 0.2\n\
+             [gust]\namplitude_mps = 4.0\nstart_time_s = 0.0\nduration_s = 2.0\n",
+        )
+        .unwrap();
+        case.wind.validate().unwrap();
+        let z = 950.0;
+        let w = coupled_wind(&case, 1.0, [3.0, -4.0, z]);
+        let f = (z / 10.0f64).powf(0.2);
+        let expected = [1.0 + 5.0 * f, 2.0 - 3.0 * f, 0.0];
+        for d in 0..3 {
+            assert!(
+                (w[d] - expected[d]).abs() <= 1e-12 * expected[d].abs().max(1.0),
+                "component {d}: {w:?} vs {expected:?}"
+            );
+        }
+        // The full field at that instant has the gust on top: the coupled wind leaves it out.
+        let full = paradyn_flight::WindField::new(&case.wind, None, 10.0)
+            .velocity(1.0, &Vec3::new(3.0, -4.0, z));
+        assert!((full - Vec3::from(w)).norm() > 1.0, "{full:?} vs {w:?}");
+        let note = coupled_wind_note(&case).expect("a gust is named");
+        assert!(
+            note.contains("wind.gust") && !note.contains("turbulence"),
+            "{note}"
+        );
+        assert_eq!(
+            coupled_wind_note(&paradyn_planning::DropCase::paper_default()),
+            None
+        );
+        // Still air stays exactly still (the default case's numbers are unchanged).
+        let calm = coupled_wind(
+            &paradyn_planning::DropCase::paper_default(),
+            0.0,
+            [0.0, 0.0, z],
+        );
+        assert_eq!(calm, [0.0; 3]);
     }
 }

@@ -124,7 +124,7 @@ impl Scenario for InflateScenario {
             StartShape::Folded => run.mesh.folded.clone(),
             StartShape::Inflated => run.mesh.inflated.clone(),
         };
-        let wind = cfg.wind.constant_mps();
+        let wind = crate::fsi::coupled_wind(&run.inputs, 0.0, [0.0, 0.0, ip.altitude_m]);
         let mut sys = FsiSystem::new(
             cfg,
             fsi,
@@ -141,6 +141,9 @@ impl Scenario for InflateScenario {
         let (s0, dc) = (cfg.canopy.nominal_area_m2(), cfg.canopy.dc());
         let rho = sys.fluid.ambient().rho;
         let mut rec = FsiRecorder::open(ctx, &loaded.resolved_toml, "inflation.csv")?;
+        if let Some(note) = crate::fsi::coupled_wind_note(&run.inputs) {
+            rec.log(0.0, LogLevel::Warning, &note);
+        }
         let InflationRun {
             rows,
             steps,

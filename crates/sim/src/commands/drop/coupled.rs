@@ -351,7 +351,7 @@ fn coupled_system(
         &folded,
         o.into(),
         v.into(),
-        cfg.wind.constant_mps(),
+        crate::fsi::coupled_wind(inputs, s1.t, o.into()),
         crate::params::PayloadMode::Free,
         &[],
         &s1.q_parachute(),
@@ -415,6 +415,9 @@ pub(super) fn run_fsi_drop(
             LogLevel::Info,
             &format!("drop started (fidelity {name})"),
         );
+        if let Some(note) = crate::fsi::coupled_wind_note(&inputs) {
+            ch.log(&mut rec, 0.0, LogLevel::Warning, &note);
+        }
     }
     let z0 = inputs.flight.release_altitude_m();
     ctx.progress.start("drop", z0);
