@@ -197,3 +197,56 @@ impl MembraneMat {
         self.law.wave_modulus() * (1.0 + self.liner)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The contract of [`MembraneMaterial`], checked by central differences: `S = dW/dE`, and
+    /// `C0 : x` is the derivative of `S` at `E = 0` along `x`.
+    fn check_law<M: MembraneMaterial>(m: &M) {
+        let e = [0.004, -0.002, 0.003];
+        let s = m.stress(e);
+        let h = 1e-7;
+        for i in 0..3 {
+            let (mut ep, mut em) = (e, e);
+            ep[i] += h;
+            em[i] -= h;
+            let ds = (m.energy_density(ep) - m.energy_density(em)) / (2.0 * h);
+            assert!(
+                (ds - s[i]).abs() <= 1e-6 * s[i].abs().max(1e3),
+                "{i}: {ds} vs {}",
+                s[i]
+            );
+        }
+        let x = [0.3, -0.7, 0.5];
+        let c = m.stiffness_contraction(1.0, x);
+        let sp = m.stress([h * x[0], h * x[1], h * x[2]]);
+        let sm = m.stress([-h * x[0], -h * x[1], -h * x[2]]);
+        for i in 0..3 {
+            let d = (sp[i] - sm[i]) / (2.0 * h);
+            assert!(
+                (d - c[i]).abs() <= 1e-6 * c[i].abs(),
+                "{i}: {d} vs {}",
+                c[i]
+            );
+        }
+    }
+
+    #[test]
+    fn the_fabric_laws_keep_the_contract() {
+        let f = FabricParams {
+            e2_pa: 2e8,
+            g12_pa: Some(5e7),
+            nu12: 0.25,
+            shear_alpha_per_pa3: 2e-20,
+            ..FabricParams::default()
+        };
+        for law in [
+            FabricLaw::from(OrthotropicFabric::from_fabric(&FabricParams::default())),
+            FabricLaw::from(OrthotropicFabric::from_fabric(&f)),
+        ] {
+            check_law(&law);
+        }
+    }
+}
