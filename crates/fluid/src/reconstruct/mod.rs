@@ -8,8 +8,9 @@
 //! ([`SlopeLimiter`]) and one registry (see there for adding a limiter).
 //!
 //! The states are produced per face inside the solvers' row loop rather than written to
-//! rows `wl`, `wr` first (as Athena++ does): storing and re-reading them took 3.5 % more
-//! instructions (the blast benchmark at 32^3 under cachegrind, 2026-12-22).
+//! rows `wl`, `wr` first (as Athena++ does): storing and re-reading them took 1.9 % more
+//! instructions in the fused kernel (the blast benchmark at 32^3 under cachegrind,
+//! 2026-12-22).
 
 pub mod limiters;
 pub mod plm;
