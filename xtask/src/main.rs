@@ -2,7 +2,8 @@
 //!
 //! - `ci`: run `.ci/run` (formatting, lints, tests, a short drop);
 //! - `mesh`: regenerate the committed default canopy meshes in `meshes/`;
-//! - `regen`: `mesh`, and rewrite `solver-configs/paper-dgb.toml` from the built-in default;
+//! - `regen`: `mesh`, and rewrite `solver-configs/paper-dgb.toml` from the built-in default and
+//!   the generated parts of docs/fluid.md and docs/canopy.md from the module docs;
 //! - `bench`: run every criterion benchmark;
 //! - `samples`: write the record crate's sample MCAP, VTK and PNG files to `runs/samples/`;
 //! - `validate`: run the default scenarios and print their summaries.
@@ -44,7 +45,7 @@ fn main() -> Result<()> {
         "regen" => {
             paradyn(&["mesh", "--quiet", "--force", "--out", "meshes"])?;
             run(Command::new("cargo")
-                .args(["test", "--test", "default_config"])
+                .args(["test", "--test", "default_config", "--test", "docs"])
                 .env("PARADYN_REGEN", "1"))
         }
         "bench" => run(Command::new("cargo").args(["bench", "--workspace"])),
