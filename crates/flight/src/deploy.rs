@@ -306,46 +306,71 @@ impl<L: LoadModel> Deploy<'_, L> {
     }
 }
 
-/// Fly the release and deployment phase from the aircraft to the end of the snatch. The
-/// observer is called at every multiple of `sample_dt` (and at the end) with the state mapped
-/// to the 9DOF form and the deployment diagnostics; it returns `false` to stop.
-pub fn deploy<L: LoadModel>(
-    model: &Model<L>,
-    rel: &ReleaseParams,
-    max_time_s: f64,
-    sample_dt: f64,
-    mut observer: impl FnMut(&State, &Diagnostics) -> bool,
-) -> (DeploymentEnd, DeploymentReport) {
-    let body = &model.body;
-    let l = body.cm_distance_m.max(1e-3);
-    let (mb, mk) = (model.payload_mass(), body.mass_kg.max(1e-9));
-    let k = body.lines_ea_n / l;
-    let m_eff = mb * mk / (mb + mk);
-    let omega = (k / m_eff).sqrt();
-    let dt_max = if omega > 0.0 {
-        (0.02 / omega).min(1e-3)
-    } else {
-        1e-3
-    };
-    let n_sub = (sample_dt / dt_max).ceil().max(1.0);
-    let h = sample_dt / n_sub;
-    let dep = &model.deployment;
-    let mut d = Deploy {
-        m: model,
-        rel: *rel,
-        attached: rel.deployment == Deployment::PilotChute,
-        ea: body.lines_ea_n,
-        c: body.lines_damping_n_s,
-        l,
-        drag_area: dep.packed_drag_area_m2
-            + if rel.deployment == Deployment::PilotChute {
-                dep.pilot_chute_drag_area_m2
-            } else {
-                0.0
-            },
-    };
-    // Initial state: payload at the release point with the aircraft's velocity, nose forward;
-    // the pack at O (pilot chute) or at the aircraft's anchor (static line, same point at 0).
+impl<'a, L: LoadModel> Deploy<'a, L> {
+    /// The phase for `model` released as `rel`: the pack is attached from the start with a
+    /// pilot chute (its drag area added to the packed one), after the static line pays out
+    /// otherwise.
+    fn new(model: &'a Model<L>, rel: &ReleaseParams) -> Self {
+        let body = &model.body;
+        let dep = &model.deployment;
+        Self {
+            m: model,
+            rel: *rel,
+            attached: rel.deployment == Deployment::PilotChute,
+            ea: body.lines_ea_n,
+            c: body.lines_damping_n_s,
+            l: body.cm_distance_m.max(1e-3),
+            drag_area: dep.packed_drag_area_m2
+                + if rel.deployment == Deployment::PilotChute {
+                    dep.pilot_chute_drag_area_m2
+                } else {
+                    0.0
+                },
+        }
+    }
+
+    /// The step: `h = sample_dt / ceil(sample_dt / dt_max)` (whole steps per sample), with
+    /// `dt_max = min(0.02 / omega, 1 ms)` and `omega = sqrt(k / m_eff)` the snatch frequency of
+    /// the lines (`k = EA / L`, `m_eff = m_b m_k / (m_b + m_k)`).
+    fn step(&self, sample_dt: f64) -> f64 {
+        let (mb, mk) = (self.m.payload_mass(), self.m.body.mass_kg.max(1e-9));
+        let k = self.m.body.lines_ea_n / self.l;
+        let m_eff = mb * mk / (mb + mk);
+        let omega = (k / m_eff).sqrt();
+        let dt_max = if omega > 0.0 {
+            (0.02 / omega).min(1e-3)
+        } else {
+            1e-3
+        };
+        let n_sub = (sample_dt / dt_max).ceil().max(1.0);
+        sample_dt / n_sub
+    }
+
+    /// Static line at time `t`: the pack rides with the aircraft's anchor until O is the
+    /// static line's length plus the lines' away from it; then the parachute leaves the bag,
+    /// stretched along the line from O, at the anchor's velocity.
+    fn follow_static_line(&mut self, y: &mut [f64; NY], t: f64) {
+        if self.attached {
+            return;
+        }
+        let (ra, va) = aircraft(&self.rel, t);
+        let to_anchor = ra - v3(y, IR);
+        if to_anchor.norm() >= self.m.deployment.static_line_length_m + self.l {
+            let e = to_anchor / to_anchor.norm();
+            let rk = v3(y, IR) + e * self.l;
+            put3(y, IRK, &rk);
+            put3(y, IVK, &va);
+            self.attached = true;
+        } else {
+            put3(y, IRK, &ra);
+            put3(y, IVK, &va);
+        }
+    }
+}
+
+/// Initial state: payload at the release point with the aircraft's velocity, nose forward;
+/// the pack at O (pilot chute) or at the aircraft's anchor (static line, same point at 0).
+fn release_state(rel: &ReleaseParams) -> [f64; NY] {
     let (r0, v0) = aircraft(rel, 0.0);
     let fwd = if v0.norm() > 0.0 {
         v0 / v0.norm()
@@ -364,6 +389,32 @@ pub fn deploy<L: LoadModel>(
     y[IQ + 3] = q.k;
     put3(&mut y, IRK, &r0);
     put3(&mut y, IVK, &v0);
+    y
+}
+
+/// Rate of separation of the pack from O, `d' = (r_k - r_O) . (v_k - v_O) / d` (0 at
+/// `d = 0`).
+fn separation_rate(y: &[f64; NY], dist: f64) -> f64 {
+    if dist > 0.0 {
+        (v3(y, IRK) - v3(y, IR)).dot(&(v3(y, IVK) - v3(y, IV))) / dist
+    } else {
+        0.0
+    }
+}
+
+/// Fly the release and deployment phase from the aircraft to the end of the snatch. The
+/// observer is called at every multiple of `sample_dt` (and at the end) with the state mapped
+/// to the 9DOF form and the deployment diagnostics; it returns `false` to stop.
+pub fn deploy<L: LoadModel>(
+    model: &Model<L>,
+    rel: &ReleaseParams,
+    max_time_s: f64,
+    sample_dt: f64,
+    mut observer: impl FnMut(&State, &Diagnostics) -> bool,
+) -> (DeploymentEnd, DeploymentReport) {
+    let mut d = Deploy::new(model, rel);
+    let (l, h) = (d.l, d.step(sample_dt));
+    let mut y = release_state(rel);
     let mut t = 0.0;
     let mut report = DeploymentReport::default();
     let mut t_ls: Option<f64> = None;
@@ -397,29 +448,14 @@ pub fn deploy<L: LoadModel>(
         };
         y = y_new;
         t = t_new;
-        // Static line: the parachute leaves the bag when O is far enough from the anchor.
-        if !d.attached {
-            let (ra, va) = aircraft(rel, t);
-            let to_anchor = ra - v3(&y, IR);
-            if to_anchor.norm() >= dep.static_line_length_m + l {
-                let e = to_anchor / to_anchor.norm();
-                let rk = v3(&y, IR) + e * l;
-                put3(&mut y, IRK, &rk);
-                put3(&mut y, IVK, &va);
-                d.attached = true;
-            } else {
-                put3(&mut y, IRK, &ra);
-                put3(&mut y, IVK, &va);
-            }
-        }
+        d.follow_static_line(&mut y, t);
         let (tmag, e, dist) = d.tension(&y);
         if t_ls.is_none() && d.attached && dist >= l - 1e-9 {
             t_ls = Some(t);
             report.line_stretch_time_s = t;
             report.line_stretch_airspeed_mps = model.joint_airspeed(t, &d.as_state(t, &y, None).y);
             if dist > 0.0 {
-                report.line_stretch_relative_speed_mps =
-                    (v3(&y, IRK) - v3(&y, IR)).dot(&(v3(&y, IVK) - v3(&y, IV))) / dist;
+                report.line_stretch_relative_speed_mps = separation_rate(&y, dist);
             }
         }
         if tmag > report.snatch_force_n {
@@ -436,27 +472,9 @@ pub fn deploy<L: LoadModel>(
         if tmag > 0.0 {
             taut_seen = true;
         }
-        let ddot = if dist > 0.0 {
-            (v3(&y, IRK) - v3(&y, IR)).dot(&(v3(&y, IVK) - v3(&y, IV))) / dist
-        } else {
-            0.0
-        };
-        if taut_seen && ddot <= 0.0 {
+        if taut_seen && separation_rate(&y, dist) <= 0.0 {
             // End of the snatch: hand over to the 9DOF model.
-            let eps = ((dist - l) / l).max(0.0);
-            report.dropped_elastic_energy_j = 0.5 * body.lines_ea_n * l * eps * eps;
-            report.handover_time_s = t;
-            let s = handover(model, &d, t, &y, t_ls.unwrap_or(t));
-            let vrel = s.velocity() - model.wind.velocity(t, &s.position());
-            report.stream_angle_deg = if vrel.norm() > 0.0 {
-                e.dot(&(-vrel / vrel.norm()))
-                    .clamp(-1.0, 1.0)
-                    .acos()
-                    .to_degrees()
-            } else {
-                0.0
-            };
-            // The 9DOF run reports the hand-over state as its first sample.
+            let s = end_of_snatch(&d, &mut report, t, &y, t_ls.unwrap_or(t), e, dist);
             return (DeploymentEnd::Handover(s), report);
         }
         if at_sample {
@@ -466,6 +484,37 @@ pub fn deploy<L: LoadModel>(
             }
         }
     }
+}
+
+/// The end of the snatch at `t` (the pack stops separating from O): the 9DOF hand-over state,
+/// with the elastic energy left in the lines (`EA L eps^2 / 2`, `eps = (d - L) / L`) and the
+/// angle between the lines (`e`, from O to the pack) and the oncoming air recorded. The 9DOF
+/// run reports the hand-over state as its first sample.
+fn end_of_snatch<L: LoadModel>(
+    d: &Deploy<L>,
+    report: &mut DeploymentReport,
+    t: f64,
+    y: &[f64; NY],
+    t_ls: f64,
+    e: Vec3,
+    dist: f64,
+) -> State {
+    let model = d.m;
+    let l = d.l;
+    let eps = ((dist - l) / l).max(0.0);
+    report.dropped_elastic_energy_j = 0.5 * model.body.lines_ea_n * l * eps * eps;
+    report.handover_time_s = t;
+    let s = handover(model, d, t, y, t_ls);
+    let vrel = s.velocity() - model.wind.velocity(t, &s.position());
+    report.stream_angle_deg = if vrel.norm() > 0.0 {
+        e.dot(&(-vrel / vrel.norm()))
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees()
+    } else {
+        0.0
+    };
+    s
 }
 
 /// The 9DOF state at the end of the snatch: O where it is, the parachute's axis along the

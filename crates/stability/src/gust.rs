@@ -249,8 +249,48 @@ impl GustSetup<'_> {
                 .to_degrees(),
         };
         let n_samples = (p.duration_s / p.sample_dt_s).round() as usize;
+        let nonlinear = self.nonlinear(amplitude, &ctx)?;
+        let lin9 = self.linear_9dof(amplitude, &ctx, n_samples);
+        let lin5 = self.linear_5dof(amplitude, &ctx, n_samples);
+        let nl = nonlinear.series;
+        let comparison = compare(&nl, &lin9, &lin5);
+        let gust_end =
+            p.gust_onset_s + self.ramp_s + p.gust_hold_s.map_or(0.0, |h| h + self.ramp_s);
+        let t_fit = gust_end + p.fit_delay_s;
+        let decay_fit = fit_decay(&nl.t_s, &nl.payload_pitch_deg, t_fit);
+        let identified_modes = identify(&nl.t_s, &nl.payload_pitch_deg, t_fit, p.sample_dt_s);
+        let status = gust_status(
+            nonlinear.stop_reason.is_some(),
+            decay_fit.as_ref(),
+            &nonlinear.tilt_change_deg,
+            p.sample_dt_s,
+        );
+        Ok(GustResponse {
+            amplitude_mps: amplitude,
+            status,
+            stop_reason: nonlinear.stop_reason,
+            ramp_s: self.ramp_s,
+            nonlinear: nl,
+            linear_9dof: lin9,
+            linear_5dof: lin5,
+            comparison,
+            decay_fit,
+            identified_modes,
+            nonlinear_rhs_evaluations: nonlinear.rhs_evaluations,
+        })
+    }
 
-        // Nonlinear.
+    /// The nonlinear 9DOF model from the trim through the 1-cosine gust (dopri5), stopped when
+    /// the payload tilt leaves the trim's by more than `max_attitude_error_deg` or the joint
+    /// speed exceeds `max_airspeed_ratio` times the trim's (an unstable system's response is a
+    /// result).
+    fn nonlinear(
+        &self,
+        amplitude: f64,
+        ctx: &OutputContext,
+    ) -> Result<NonlinearRun, crate::StabilityError> {
+        let p = self.params;
+        let dir = ctx.dir;
         let mut m = self.model.clone();
         m.wind = WindField::new(
             &WindParams {
@@ -293,7 +333,7 @@ impl GustSetup<'_> {
         // Largest tilt change of either body from the trim, deg, per sample.
         let mut dev: Vec<f64> = Vec::new();
         let out = simulate_from(&m, &settings, self.reference.trim, |s| {
-            nl.push(s.state, amplitude * self.shape(s.t), &ctx);
+            nl.push(s.state, amplitude * self.shape(s.t), ctx);
             dev.push(
                 (tilt_of(s.state.q_payload()) - ctx.tilt0_deg)
                     .abs()
@@ -338,8 +378,17 @@ impl GustSetup<'_> {
                 });
             }
         };
+        Ok(NonlinearRun {
+            series: nl,
+            tilt_change_deg: dev,
+            stop_reason,
+            rhs_evaluations: out.rhs_evaluations,
+        })
+    }
 
-        // Linearised 9DOF: x' = A x + B u, r' = dV.
+    /// The linearised 9DOF model, `x' = A x + B u` with the joint's position `r' = dV`
+    /// appended, by RK4 from the trim.
+    fn linear_9dof(&self, amplitude: f64, ctx: &OutputContext, n_samples: usize) -> GustSeries {
         let n = NX + 3;
         let mut a = DMatrix::zeros(n, n);
         a.view_mut((0, 0), (NX, NX)).copy_from(self.a9);
@@ -353,17 +402,22 @@ impl GustSetup<'_> {
             &a,
             &b,
             |t| amplitude * self.shape(t),
-            p,
+            self.params,
             n_samples,
             |t, x| {
                 let dr = Vec3::new(x[NX], x[NX + 1], x[NX + 2]);
                 let s = self.reference.state(x.as_slice(), t, &dr);
-                lin9.push(&s, amplitude * self.shape(t), &ctx);
+                lin9.push(&s, amplitude * self.shape(t), ctx);
             },
         );
+        lin9
+    }
 
-        // 5DOF, plus the lateral position y' = v_y.
-        let (ey, en) = five::plane_axes(&p.gust_direction);
+    /// The linear 5DOF model in the gust's vertical plane, with the lateral position
+    /// `y' = v_y` appended, by RK4 from the trim; its states are mapped back to 9DOF states
+    /// (the payload keeps spinning about its tilted axis: `w = E(phi) w0 + swing rate`).
+    fn linear_5dof(&self, amplitude: f64, ctx: &OutputContext, n_samples: usize) -> GustSeries {
+        let (ey, en) = five::plane_axes(&self.params.gust_direction);
         let a5m = self.five.a_matrix();
         let mut a5 = DMatrix::zeros(6, 6);
         for i in 0..5 {
@@ -382,13 +436,12 @@ impl GustSetup<'_> {
             &a5,
             &b5,
             |t| amplitude * self.shape(t),
-            p,
+            self.params,
             n_samples,
             |t, x| {
                 let mut x15 = [0.0; NX];
                 let pb = en * x[five::TB];
                 let pp = en * x[five::TP];
-                // The payload keeps spinning about its (tilted) axis: w = E(phi) w0 + swing rate.
                 let wb = en * x[five::WB] + pb.cross(&wb0);
                 let wp = en * x[five::WP];
                 let v = ey * x[five::VY];
@@ -400,40 +453,43 @@ impl GustSetup<'_> {
                     x15[XWP + k] = wp[k];
                 }
                 let s = self.reference.state(&x15, t, &(ey * x[5]));
-                lin5.push(&s, amplitude * self.shape(t), &ctx);
+                lin5.push(&s, amplitude * self.shape(t), ctx);
             },
         );
+        lin5
+    }
+}
 
-        let comparison = compare(&nl, &lin9, &lin5);
-        let gust_end =
-            p.gust_onset_s + self.ramp_s + p.gust_hold_s.map_or(0.0, |h| h + self.ramp_s);
-        let t_fit = gust_end + p.fit_delay_s;
-        let decay_fit = fit_decay(&nl.t_s, &nl.payload_pitch_deg, t_fit);
-        let identified_modes = identify(&nl.t_s, &nl.payload_pitch_deg, t_fit, p.sample_dt_s);
-        // Where the bodies end up: in a steady wind a stable system returns to its trim
-        // attitudes (it drifts with the air); one that diverged statically settles elsewhere.
-        let peak_dev = dev.iter().fold(0.0f64, |m, d| m.max(*d));
-        let tail = ((2.0 / p.sample_dt_s).round() as usize).clamp(1, dev.len().max(1));
-        let end_dev = dev.iter().rev().take(tail).sum::<f64>() / tail.min(dev.len()).max(1) as f64;
-        let status = match (&stop_reason, &decay_fit) {
-            (Some(_), _) => GustStatus::Diverged,
-            _ if end_dev > 1.0 && end_dev > 0.25 * peak_dev => GustStatus::Departed,
-            (None, Some(f)) if f.a_per_s > 0.0 => GustStatus::Decayed,
-            _ => GustStatus::Grew,
-        };
-        Ok(GustResponse {
-            amplitude_mps: amplitude,
-            status,
-            stop_reason,
-            ramp_s: self.ramp_s,
-            nonlinear: nl,
-            linear_9dof: lin9,
-            linear_5dof: lin5,
-            comparison,
-            decay_fit,
-            identified_modes,
-            nonlinear_rhs_evaluations: out.rhs_evaluations,
-        })
+/// The nonlinear run of one gust.
+struct NonlinearRun {
+    /// Sampled response.
+    series: GustSeries,
+    /// Largest tilt change of either body from the trim, deg, per sample.
+    tilt_change_deg: Vec<f64>,
+    /// Why it stopped early (a bound or a non-finite state), if it did.
+    stop_reason: Option<String>,
+    /// Right-hand-side evaluations.
+    rhs_evaluations: u64,
+}
+
+/// What the nonlinear response did. Where the bodies end up: in a steady wind a stable system
+/// returns to its trim attitudes (it drifts with the air); one that diverged statically
+/// settles elsewhere, `departed` when the mean tilt change over the last 2 s exceeds 1 deg and
+/// a quarter of the peak change.
+fn gust_status(
+    diverged: bool,
+    decay_fit: Option<&DecayFit>,
+    dev: &[f64],
+    sample_dt_s: f64,
+) -> GustStatus {
+    let peak_dev = dev.iter().fold(0.0f64, |m, d| m.max(*d));
+    let tail = ((2.0 / sample_dt_s).round() as usize).clamp(1, dev.len().max(1));
+    let end_dev = dev.iter().rev().take(tail).sum::<f64>() / tail.min(dev.len()).max(1) as f64;
+    match (diverged, decay_fit) {
+        (true, _) => GustStatus::Diverged,
+        _ if end_dev > 1.0 && end_dev > 0.25 * peak_dev => GustStatus::Departed,
+        (false, Some(f)) if f.a_per_s > 0.0 => GustStatus::Decayed,
+        _ => GustStatus::Grew,
     }
 }
 
