@@ -1,7 +1,5 @@
 //! Explicit structural dynamics of the canopy: membrane triangles ([`membrane`]) and
 //! tension-only cables ([`cable`]) with lumped masses, central differences and subcycled lines.
-//! The element kernels are kinematics; the laws are [`crate::material`]'s, the knobs
-//! [`SolverParams`].
 //!
 //! # Time integration
 //! Leapfrog central differences. [`State`] holds positions `x_n` and half-step velocities
@@ -18,9 +16,7 @@
 //!
 //! # Stable step
 //! Membrane: `dt = h / c` with `h = 2 A / l_max` (smallest altitude) and
-//! `c = sqrt(M (1 + liner) / rho)`, `M` the law's wave modulus
-//! ([`crate::material::MembraneMaterial::wave_modulus`], `max(C11, C22, G12)` for the
-//! orthotropic fabric); cable: `dt = L0 / sqrt(k_max / m')` with
+//! `c = sqrt(max(C11, C22, G12) (1 + liner) / rho)`; cable: `dt = L0 / sqrt(k_max / m')` with
 //! `m'` the mass per length; both times `sqrt(1 + z^2) - z` for stiffness-proportional damping
 //! with `z = beta c / h` (`beta` = damping time, `C / k_max` for cables) and by `dt_safety`.
 //! Mass scaling (`mass_scaling_dt_s`) is off by default; when set, elements whose step is below
