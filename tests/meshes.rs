@@ -4,7 +4,17 @@
 
 use std::path::Path;
 
-use paradyn_canopy::io::{write_gmsh, write_vtu};
+use paradyn_canopy::io::write_gmsh;
+
+/// The `.vtu` text paradyn writes for a mesh (the one VTU writer).
+fn write_vtu(
+    m: &paradyn_canopy::Mesh,
+    shape: &paradyn_canopy::Shape,
+    pv: &[(&str, &paradyn_canopy::Shape)],
+    cs: &[(&str, &[f64])],
+) -> String {
+    paradyn_sim::snapshots::mesh_vtu("test.vtu", m, shape, pv, cs).unwrap()
+}
 use paradyn_canopy::CanopyMesh;
 use paradyn_sim::Config;
 

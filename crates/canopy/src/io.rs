@@ -12,8 +12,8 @@
 //!   (`*NODE` I8 + 3 E16, elements I8, `*PART` I10) or comma-separated; `$` comments; other
 //!   keywords are skipped. The part id is the `pid`. Writer: the same subset, comma-separated
 //!   with shortest round-trip numbers (exact).
-//! - VTK `.vtu` (UnstructuredGrid, ASCII) writer: triangles (VTK type 5) and lines (type 3),
-//!   part id as cell data plus optional point vectors and cell scalars. Reader: one `Piece`,
+//! - VTK `.vtu` (UnstructuredGrid) reader (the writer is `paradyn_record::vtk`, the one VTU
+//!   writer, which `paradyn-sim` calls with a mesh's part ids as the `part` cell array): one `Piece`,
 //!   ASCII `DataArray`s only (binary and appended data refused), triangles and lines (vertices
 //!   skipped, other cell types rejected), the part id from an integer `part` cell array (else
 //!   0); a small hand tokenizer, no XML crate (see [`read_vtu`]).
@@ -23,7 +23,7 @@ use std::fmt::Write as _;
 
 use paradyn_core::InputError;
 
-use crate::mesh::{part, Mesh, Shape};
+use crate::mesh::{part, Mesh};
 
 /// A malformed mesh text: where and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -717,87 +717,6 @@ fn l_err(src: &str, line: usize, reason: impl Into<String>) -> MeshError {
     }
 }
 
-/// Write a VTK UnstructuredGrid (`.vtu`, ASCII) of `mesh`'s connectivity at `positions`, with
-/// the part id as cell data, optional point vectors (e.g. velocity) and cell scalars (one
-/// value per triangle, then per segment).
-pub fn write_vtu(
-    mesh: &Mesh,
-    positions: &Shape,
-    point_vectors: &[(&str, &Shape)],
-    cell_scalars: &[(&str, &[f64])],
-) -> String {
-    let n = positions.len();
-    let nc = mesh.triangles.len() + mesh.segments.len();
-    let mut s = String::new();
-    s.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n<UnstructuredGrid>\n");
-    let _ = writeln!(s, "<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{nc}\">");
-    s.push_str(
-        "<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n",
-    );
-    for i in 0..n {
-        let _ = writeln!(
-            s,
-            "{} {} {}",
-            positions.x[i], positions.y[i], positions.z[i]
-        );
-    }
-    s.push_str("</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
-    for t in &mesh.triangles {
-        let _ = writeln!(s, "{} {} {}", t[0], t[1], t[2]);
-    }
-    for e in &mesh.segments {
-        let _ = writeln!(s, "{} {}", e[0], e[1]);
-    }
-    s.push_str("</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
-    let mut off = 0;
-    for _ in &mesh.triangles {
-        off += 3;
-        let _ = writeln!(s, "{off}");
-    }
-    for _ in &mesh.segments {
-        off += 2;
-        let _ = writeln!(s, "{off}");
-    }
-    s.push_str("</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
-    for _ in &mesh.triangles {
-        s.push_str("5\n");
-    }
-    for _ in &mesh.segments {
-        s.push_str("3\n");
-    }
-    s.push_str("</DataArray>\n</Cells>\n");
-    if !point_vectors.is_empty() {
-        s.push_str("<PointData>\n");
-        for (name, v) in point_vectors {
-            let _ = writeln!(s, "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"3\" format=\"ascii\">");
-            for i in 0..v.len() {
-                let _ = writeln!(s, "{} {} {}", v.x[i], v.y[i], v.z[i]);
-            }
-            s.push_str("</DataArray>\n");
-        }
-        s.push_str("</PointData>\n");
-    }
-    s.push_str(
-        "<CellData Scalars=\"part\">\n<DataArray type=\"Int32\" Name=\"part\" format=\"ascii\">\n",
-    );
-    for p in mesh.triangle_part.iter().chain(&mesh.segment_part) {
-        let _ = writeln!(s, "{p}");
-    }
-    s.push_str("</DataArray>\n");
-    for (name, v) in cell_scalars {
-        let _ = writeln!(
-            s,
-            "<DataArray type=\"Float64\" Name=\"{name}\" format=\"ascii\">"
-        );
-        for x in v.iter() {
-            let _ = writeln!(s, "{x}");
-        }
-        s.push_str("</DataArray>\n");
-    }
-    s.push_str("</CellData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
-    s
-}
-
 /// One event of [`XmlTokens`].
 #[derive(Debug)]
 enum XmlEvent<'a> {
@@ -1039,7 +958,7 @@ fn vtk_cell_name(ty: i64) -> &'static str {
 }
 
 /// Read a VTK XML UnstructuredGrid (`.vtu`) with one `Piece` and ASCII data arrays, such as
-/// [`write_vtu`] writes: `Points` (Float32 or Float64, 3 components), `Cells` (`connectivity`,
+/// `paradyn_record::vtk::vtu_text` writes: `Points` (Float32 or Float64, 3 components), `Cells` (`connectivity`,
 /// `offsets`, `types`, any integer type), and optionally an integer `CellData` array named
 /// `part` (the part id per cell; 0 without it). Cells of VTK type 5 become triangles, type 3
 /// segments; vertices (type 1) are skipped; any other type is refused naming the type and the
@@ -1573,6 +1492,40 @@ $Entities\n0 0 1 0\n3 0 0 0 1 1 0 1 5 0\n$EndEntities\n$Nodes\n1 3\n3 2 0 3\n\
         assert!(read_gmsh(t, "huge.msh").is_err());
     }
 
+    /// The `.vtu` text of `m` in `shape` as paradyn writes it (`paradyn_record::vtk`, the
+    /// one VTU writer), for the reader's tests.
+    fn write_vtu(
+        m: &Mesh,
+        shape: &crate::mesh::Shape,
+        point_vectors: &[(&str, &crate::mesh::Shape)],
+        cell_scalars: &[(&str, &[f64])],
+    ) -> String {
+        use crate::mesh::Shape;
+        use paradyn_record::vtk::{vtu_text, DataArray, UnstructuredMesh};
+        let pts = |s: &Shape| -> Vec<[f64; 3]> { (0..s.len()).map(|i| s.get(i)).collect() };
+        let vecs: Vec<(&str, Vec<[f64; 3]>)> =
+            point_vectors.iter().map(|(n, v)| (*n, pts(v))).collect();
+        let parts: Vec<i32> = m
+            .triangle_part
+            .iter()
+            .chain(&m.segment_part)
+            .map(|&p| p as i32)
+            .collect();
+        let points = pts(shape);
+        let pd: Vec<DataArray> = vecs.iter().map(|(n, v)| DataArray::vector(n, v)).collect();
+        let cd: Vec<DataArray> = cell_scalars
+            .iter()
+            .map(|(n, v)| DataArray::scalar(n, v))
+            .collect();
+        let mesh = UnstructuredMesh {
+            points: &points,
+            triangles: &m.triangles,
+            lines: &m.segments,
+            parts: &parts,
+        };
+        vtu_text("test.vtu", &mesh, &pd, &cd).unwrap()
+    }
+
     #[test]
     fn vtu_has_all_cells_with_parts() {
         let m = small();
@@ -1780,7 +1733,7 @@ $Entities\n0 0 1 0\n3 0 0 0 1 1 0 1 5 0\n$EndEntities\n$Nodes\n1 3\n3 2 0 3\n\
         );
         let t = good.replacen("format=\"ascii\"", "format=\"appended\" offset=\"0\"", 1);
         let e = read_vtu(&t, "a.vtu").unwrap_err();
-        assert_eq!(e.line, line_of(&good, "<Points>") + 1, "{e}");
+        assert_eq!(e.line, line_of(&good, "format=\"ascii\""), "{e}");
         assert!(e.reason.contains("format=\"appended\""), "{e}");
 
         // An empty mesh: no elements, not on a line.

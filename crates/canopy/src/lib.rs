@@ -46,4 +46,4 @@ pub mod body;
 mod dgb;
 pub use body::{box_body, payload_body};
 pub mod io;
-pub use io::{read_gmsh, read_lsdyna, read_vtu, write_gmsh, write_lsdyna, write_vtu, MeshError};
+pub use io::{read_gmsh, read_lsdyna, read_vtu, write_gmsh, write_lsdyna, MeshError};

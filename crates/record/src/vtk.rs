@@ -23,6 +23,9 @@ pub enum Encoding {
     Base64,
     /// Raw bytes in an `<AppendedData encoding="raw">` section.
     RawAppended,
+    /// Text (`format="ascii"`), one tuple per line; floats in Rust's shortest form that
+    /// reads back to the same bits. For meshes meant to be read and edited as text.
+    Ascii,
 }
 
 /// A named field: `components` values per point or cell, interleaved.
@@ -115,6 +118,9 @@ pub struct UnstructuredMesh<'a> {
     pub points: &'a [[f64; 3]],
     pub triangles: &'a [[u32; 3]],
     pub lines: &'a [[u32; 2]],
+    /// Part id per cell (triangles, then lines), written as the first cell array, `part`
+    /// (Int32), which mesh readers take as the part; empty: none.
+    pub parts: &'a [i32],
 }
 
 impl UnstructuredMesh<'_> {
@@ -153,6 +159,7 @@ struct Doc {
 /// Typed data for one `<DataArray>`.
 enum Values<'a> {
     F64(&'a [f64]),
+    I32(&'a [i32]),
     I64(Vec<i64>),
     U8(Vec<u8>),
 }
@@ -161,6 +168,7 @@ impl Values<'_> {
     fn vtk_type(&self) -> &'static str {
         match self {
             Values::F64(_) => "Float64",
+            Values::I32(_) => "Int32",
             Values::I64(_) => "Int64",
             Values::U8(_) => "UInt8",
         }
@@ -169,8 +177,33 @@ impl Values<'_> {
     fn le_bytes(&self) -> Vec<u8> {
         match self {
             Values::F64(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+            Values::I32(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
             Values::I64(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
             Values::U8(v) => v.clone(),
+        }
+    }
+
+    /// The values as text, `components` per line, each line indented by `pad`.
+    fn text(&self, components: usize, pad: &str) -> String {
+        fn lines<T: std::fmt::Display>(v: &[T], components: usize, pad: &str) -> String {
+            let mut out = String::new();
+            for tuple in v.chunks(components.max(1)) {
+                out.push_str(pad);
+                for (k, x) in tuple.iter().enumerate() {
+                    if k > 0 {
+                        out.push(' ');
+                    }
+                    let _ = write!(out, "{x}");
+                }
+                out.push('\n');
+            }
+            out
+        }
+        match self {
+            Values::F64(v) => lines(v, components, pad),
+            Values::I32(v) => lines(v, components, pad),
+            Values::I64(v) => lines(v, components, pad),
+            Values::U8(v) => lines(v, components, pad),
         }
     }
 }
@@ -191,8 +224,20 @@ impl Doc {
     }
 
     fn array(&mut self, name: &str, components: usize, values: Values<'_>, indent: usize) {
-        let bytes = values.le_bytes();
         let pad = " ".repeat(indent);
+        if self.encoding == Encoding::Ascii {
+            let _ = writeln!(
+                self.xml,
+                "{pad}<DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{components}\" format=\"ascii\">",
+                values.vtk_type(),
+                xml_escape(name)
+            );
+            self.xml
+                .push_str(&values.text(components, &format!("{pad}  ")));
+            let _ = writeln!(self.xml, "{pad}</DataArray>");
+            return;
+        }
+        let bytes = values.le_bytes();
         let _ = write!(
             self.xml,
             "{pad}<DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{components}\" ",
@@ -220,17 +265,55 @@ impl Doc {
                     .extend_from_slice(&(bytes.len() as u64).to_le_bytes());
                 self.appended.extend_from_slice(&bytes);
             }
+            Encoding::Ascii => unreachable!("written above"),
         }
     }
 
-    fn fields(&mut self, tag: &str, arrays: &[DataArray<'_>], indent: usize) {
+    /// The `connectivity` array; as text one cell per line (cell `c` ends at `offsets[c]`).
+    fn connectivity(&mut self, connectivity: Vec<i64>, offsets: &[i64], indent: usize) {
+        if self.encoding != Encoding::Ascii {
+            self.array("connectivity", 1, Values::I64(connectivity), indent);
+            return;
+        }
         let pad = " ".repeat(indent);
-        if arrays.is_empty() {
+        let _ = writeln!(
+            self.xml,
+            "{pad}<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">"
+        );
+        let mut start = 0;
+        for &end in offsets {
+            let cell = &connectivity[start..end as usize];
+            start = end as usize;
+            let _ = write!(self.xml, "{pad}  ");
+            for (k, i) in cell.iter().enumerate() {
+                let _ = write!(self.xml, "{}{i}", if k > 0 { " " } else { "" });
+            }
+            self.xml.push('\n');
+        }
+        let _ = writeln!(self.xml, "{pad}</DataArray>");
+    }
+
+    fn fields(&mut self, tag: &str, arrays: &[DataArray<'_>], indent: usize) {
+        self.fields_after(tag, None, arrays, indent);
+    }
+
+    /// `fields` with an integer array `first` (name, values) ahead of `arrays`.
+    fn fields_after(
+        &mut self,
+        tag: &str,
+        first: Option<(&str, &[i32])>,
+        arrays: &[DataArray<'_>],
+        indent: usize,
+    ) {
+        let pad = " ".repeat(indent);
+        if arrays.is_empty() && first.is_none() {
             let _ = writeln!(self.xml, "{pad}<{tag}/>");
             return;
         }
         // Tell ParaView which arrays to show first.
-        let scalars = arrays.iter().find(|a| a.components == 1).map(|a| a.name);
+        let scalars = first
+            .map(|f| f.0)
+            .or_else(|| arrays.iter().find(|a| a.components == 1).map(|a| a.name));
         let vectors = arrays.iter().find(|a| a.components == 3).map(|a| a.name);
         let _ = write!(self.xml, "{pad}<{tag}");
         if let Some(s) = scalars {
@@ -240,6 +323,9 @@ impl Doc {
             let _ = write!(self.xml, " Vectors=\"{}\"", xml_escape(v));
         }
         self.xml.push_str(">\n");
+        if let Some((name, v)) = first {
+            self.array(name, 1, Values::I32(v), indent + 2);
+        }
         for a in arrays {
             self.array(a.name, a.components, Values::F64(a.values), indent + 2);
         }
@@ -265,12 +351,11 @@ impl Doc {
     }
 }
 
-fn check_arrays(path: &Path, what: &str, arrays: &[DataArray<'_>], tuples: usize) -> Result<()> {
+fn check_arrays(name: &str, what: &str, arrays: &[DataArray<'_>], tuples: usize) -> Result<()> {
     for a in arrays {
         if a.components == 0 || a.values.len() != a.components * tuples {
             return Err(Error::InvalidInput(format!(
-                "{}: {what} array `{}` has {} values, expected {} ({tuples} x {} components)",
-                path.display(),
+                "{name}: {what} array `{}` has {} values, expected {} ({tuples} x {} components)",
                 a.name,
                 a.values.len(),
                 a.components * tuples,
@@ -302,8 +387,18 @@ pub fn write_vti(
             grid.spacing
         )));
     }
-    check_arrays(path, "cell", cell_data, grid.cell_count())?;
-    check_arrays(path, "point", point_data, grid.point_count())?;
+    check_arrays(
+        &path.display().to_string(),
+        "cell",
+        cell_data,
+        grid.cell_count(),
+    )?;
+    check_arrays(
+        &path.display().to_string(),
+        "point",
+        point_data,
+        grid.point_count(),
+    )?;
     let [nx, ny, nz] = grid.cells;
     let extent = format!("0 {nx} 0 {ny} 0 {nz}");
     let mut doc = Doc::new("ImageData", encoding);
@@ -340,8 +435,18 @@ pub fn write_vtr(
             )));
         }
     }
-    check_arrays(path, "cell", cell_data, grid.cell_count())?;
-    check_arrays(path, "point", point_data, grid.point_count())?;
+    check_arrays(
+        &path.display().to_string(),
+        "cell",
+        cell_data,
+        grid.cell_count(),
+    )?;
+    check_arrays(
+        &path.display().to_string(),
+        "point",
+        point_data,
+        grid.point_count(),
+    )?;
     let [nx, ny, nz] = grid.cells();
     let extent = format!("0 {nx} 0 {ny} 0 {nz}");
     let mut doc = Doc::new("RectilinearGrid", encoding);
@@ -367,6 +472,36 @@ pub fn write_vtu(
     encoding: Encoding,
 ) -> Result<()> {
     let path = path.as_ref();
+    vtu_doc(
+        &path.display().to_string(),
+        mesh,
+        point_data,
+        cell_data,
+        encoding,
+    )?
+    .write(path)
+}
+
+/// The `.vtu` of [`write_vtu`] as text, [`Encoding::Ascii`] (for a caller that writes the
+/// file itself, atomically, or keeps it in memory); `name` names the file in errors.
+pub fn vtu_text(
+    name: &str,
+    mesh: &UnstructuredMesh<'_>,
+    point_data: &[DataArray<'_>],
+    cell_data: &[DataArray<'_>],
+) -> Result<String> {
+    let doc = vtu_doc(name, mesh, point_data, cell_data, Encoding::Ascii)?;
+    Ok(doc.xml + "</VTKFile>\n")
+}
+
+/// The document of [`write_vtu`]; `name` names the file in errors.
+fn vtu_doc(
+    name: &str,
+    mesh: &UnstructuredMesh<'_>,
+    point_data: &[DataArray<'_>],
+    cell_data: &[DataArray<'_>],
+    encoding: Encoding,
+) -> Result<Doc> {
     let np = mesh.points.len();
     let bad = mesh
         .triangles
@@ -377,11 +512,18 @@ pub fn write_vtu(
     if let Some(i) = bad {
         return Err(Error::InvalidInput(format!(
             "{}: cell refers to point {i}, but the mesh has {np} points",
-            path.display()
+            name
         )));
     }
-    check_arrays(path, "point", point_data, np)?;
-    check_arrays(path, "cell", cell_data, mesh.cell_count())?;
+    check_arrays(name, "point", point_data, np)?;
+    check_arrays(name, "cell", cell_data, mesh.cell_count())?;
+    if !mesh.parts.is_empty() && mesh.parts.len() != mesh.cell_count() {
+        return Err(Error::InvalidInput(format!(
+            "{name}: {} part ids for {} cells",
+            mesh.parts.len(),
+            mesh.cell_count()
+        )));
+    }
 
     let mut connectivity = Vec::with_capacity(3 * mesh.triangles.len() + 2 * mesh.lines.len());
     let mut offsets = Vec::with_capacity(mesh.cell_count());
@@ -405,16 +547,17 @@ pub fn write_vtu(
         mesh.cell_count()
     );
     doc.fields("PointData", point_data, 6);
-    doc.fields("CellData", cell_data, 6);
+    let parts = (!mesh.parts.is_empty()).then_some(("part", mesh.parts));
+    doc.fields_after("CellData", parts, cell_data, 6);
     doc.xml.push_str("      <Points>\n");
     doc.array("Points", 3, Values::F64(mesh.points.as_flattened()), 8);
     doc.xml.push_str("      </Points>\n      <Cells>\n");
-    doc.array("connectivity", 1, Values::I64(connectivity), 8);
+    doc.connectivity(connectivity, &offsets, 8);
     doc.array("offsets", 1, Values::I64(offsets), 8);
     doc.array("types", 1, Values::U8(types), 8);
     doc.xml
         .push_str("      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n");
-    doc.write(path)
+    Ok(doc)
 }
 
 /// A `.pvd` collection: a time series of VTK files. Every [`push`](Self::push) rewrites the

@@ -60,6 +60,7 @@ fn a_run_directory_holds_every_contract_file() {
                     points: &points,
                     triangles: &[[0, 1, 2]],
                     lines: &[],
+                    parts: &[],
                 },
                 &[],
                 &[],

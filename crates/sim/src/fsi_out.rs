@@ -250,6 +250,7 @@ impl FsiRecorder {
                 points: &pts,
                 triangles: &m.triangles,
                 lines: &m.segments,
+                parts: &[],
             },
             &[DataArray::vector("velocity", &vel)],
             &[

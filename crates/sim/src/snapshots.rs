@@ -70,3 +70,44 @@ pub(crate) fn write_snapshot(
     pvd.push(fluid.state().t_s, format!("vtk/{name}"))
         .map_err(SimError::from)
 }
+
+/// A mesh of the canopy crate (a canopy, a payload, an imported mesh) in the shape
+/// `positions` as `.vtu` text, ASCII, through the one VTU writer ([`paradyn_record::vtk`]):
+/// triangles then segments, the part ids as the `part` cell array (which
+/// [`paradyn_canopy::read_vtu`] reads back), `point_vectors` per node and `cell_scalars` per
+/// cell. `name` names the file in errors.
+pub fn mesh_vtu(
+    name: &str,
+    mesh: &paradyn_canopy::Mesh,
+    positions: &paradyn_canopy::Shape,
+    point_vectors: &[(&str, &paradyn_canopy::Shape)],
+    cell_scalars: &[(&str, &[f64])],
+) -> Result<String, SimError> {
+    use paradyn_record::vtk::{vtu_text, UnstructuredMesh};
+    let points =
+        |s: &paradyn_canopy::Shape| -> Vec<[f64; 3]> { (0..s.len()).map(|i| s.get(i)).collect() };
+    let vectors: Vec<(&str, Vec<[f64; 3]>)> =
+        point_vectors.iter().map(|(n, v)| (*n, points(v))).collect();
+    let parts: Vec<i32> = mesh
+        .triangle_part
+        .iter()
+        .chain(&mesh.segment_part)
+        .map(|&p| i32::try_from(p).unwrap_or(i32::MAX))
+        .collect();
+    let pts = points(positions);
+    let pd: Vec<DataArray> = vectors
+        .iter()
+        .map(|(n, v)| DataArray::vector(n, v))
+        .collect();
+    let cd: Vec<DataArray> = cell_scalars
+        .iter()
+        .map(|(n, v)| DataArray::scalar(n, v))
+        .collect();
+    let m = UnstructuredMesh {
+        points: &pts,
+        triangles: &mesh.triangles,
+        lines: &mesh.segments,
+        parts: &parts,
+    };
+    Ok(vtu_text(name, &m, &pd, &cd)?)
+}

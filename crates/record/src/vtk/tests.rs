@@ -205,6 +205,7 @@ fn vtu_triangles_and_lines_round_trip() {
         points: &points,
         triangles: &triangles,
         lines: &lines,
+        parts: &[],
     };
     let disp: Vec<[f64; 3]> = points.iter().map(|p| [p[0] * 0.1, 0.0, 0.0]).collect();
     let tension = [0.0, 0.0, 150.0, 151.5];
@@ -259,6 +260,7 @@ fn bad_lengths_and_indices_are_errors() {
         points: &points,
         triangles: &[[0, 1, 2]],
         lines: &[],
+        parts: &[],
     };
     let e = write_vtu(dir.path().join("b.vtu"), &mesh, &[], &[], Encoding::Base64)
         .unwrap_err()
@@ -346,6 +348,7 @@ fn sample_files_for_review() {
         points: &points,
         triangles: &[[0, 1, 2], [1, 3, 2]],
         lines: &[[0, 4], [3, 4]],
+        parts: &[],
     };
     let disp: Vec<[f64; 3]> = points.iter().map(|p| [p[0] * 0.1, 0.0, 0.0]).collect();
     let tension = [0.0, 0.0, 150.0, 151.5];

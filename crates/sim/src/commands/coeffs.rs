@@ -178,9 +178,8 @@ impl Tunnel {
                 // `vtk/` exists: the recorder made it.
                 Tunnel::Body(b) => paradyn_record::rundir::write_atomic(
                     &ctx.path("vtk").join(format!("body_{k:04}.vtu")),
-                    b.surface_vtu().as_bytes(),
-                )
-                .map_err(|e| SimError::Output(e.to_string()))?,
+                    b.surface_vtu()?.as_bytes(),
+                )?,
             }
         }
         if cfg.fsi.fluid_snapshots > 0 {

@@ -3,12 +3,13 @@
 //! porosity; or, with `mesh.import_file`, an imported Gmsh / VTK / LS-DYNA mesh checked and
 //! converted.
 
-use paradyn_canopy::io::{write_gmsh, write_vtu};
+use paradyn_canopy::io::write_gmsh;
 use paradyn_canopy::{CanopyMesh, Mesh};
 use paradyn_core::InputError;
 use serde::Serialize;
 
 use crate::params::Config;
+use crate::snapshots::mesh_vtu;
 use crate::setup::{payload_mesh, read_mesh_file};
 use crate::{Loaded, RunContext, Scenario, SimError};
 
@@ -114,7 +115,7 @@ impl Scenario for MeshScenario {
                     write(
                         ctx,
                         &format!("{name}.vtu"),
-                        &write_vtu(&cm.mesh, shape, &[], &[]),
+                        &mesh_vtu(&format!("{name}.vtu"), &cm.mesh, shape, &[], &[])?,
                     )?;
                     write(
                         ctx,
@@ -126,7 +127,7 @@ impl Scenario for MeshScenario {
                 write(
                     ctx,
                     "payload.vtu",
-                    &write_vtu(&payload, &payload.nodes, &[], &[]),
+                    &mesh_vtu("payload.vtu", &payload, &payload.nodes, &[], &[])?,
                 )?;
                 write(ctx, "payload.msh", &write_gmsh(&payload))?;
                 let s = cm.summary(canopy.nominal_area_m2());
@@ -157,7 +158,7 @@ impl Scenario for MeshScenario {
                 write(
                     ctx,
                     "imported.vtu",
-                    &write_vtu(&mesh, &mesh.nodes, &[], &[]),
+                    &mesh_vtu("imported.vtu", &mesh, &mesh.nodes, &[], &[])?,
                 )?;
                 write(ctx, "imported.msh", &write_gmsh(&mesh))?;
                 MeshSummary {

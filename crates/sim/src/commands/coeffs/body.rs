@@ -280,12 +280,12 @@ impl BodyTunnel {
     }
 
     /// The body's current surface as a VTK `.vtu` (triangles, part ids).
-    pub fn surface_vtu(&self) -> String {
+    pub fn surface_vtu(&self) -> Result<String, crate::SimError> {
         let mut shape = paradyn_canopy::Shape::zeros(self.st.len());
         for i in 0..self.st.len() {
             shape.set(i, self.st.pos(i));
         }
-        paradyn_canopy::write_vtu(&self.mesh, &shape, &[], &[])
+        crate::snapshots::mesh_vtu("body.vtu", &self.mesh, &shape, &[], &[])
     }
 }
 
