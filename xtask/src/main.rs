@@ -37,13 +37,21 @@ fn paradyn(args: &[&str]) -> Result<()> {
     run(&mut c)
 }
 
+/// `paradyn mesh` into `meshes/`, without its `report.html` (the folder holds the committed
+/// meshes and their summary, not a run to look at).
+fn meshes() -> Result<()> {
+    paradyn(&["mesh", "--quiet", "--force", "--out", "meshes"])?;
+    let _ = std::fs::remove_file("meshes/report.html");
+    Ok(())
+}
+
 fn main() -> Result<()> {
     let task = std::env::args().nth(1).unwrap_or_default();
     match task.as_str() {
         "ci" => run(Command::new("bash").arg(".ci/run")),
-        "mesh" => paradyn(&["mesh", "--quiet", "--force", "--out", "meshes"]),
+        "mesh" => meshes(),
         "regen" => {
-            paradyn(&["mesh", "--quiet", "--force", "--out", "meshes"])?;
+            meshes()?;
             run(Command::new("cargo")
                 .args(["test", "--test", "default_config", "--test", "docs"])
                 .env("PARADYN_REGEN", "1"))
