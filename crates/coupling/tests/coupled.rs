@@ -1,7 +1,6 @@
 //! A real canopy `Structure` (a free flat membrane) coupled to a periodic `Fluid`: the total
 //! momentum of structure plus air is conserved through both solvers.
 
-use paradyn_canopy::fem::membrane::MembraneMat;
 use paradyn_canopy::geometry::FabricParams;
 use paradyn_canopy::{
     rectangle, Loads, PartMaterial, PartMaterials, SolverParams, State, StepInput, Structure,
@@ -19,14 +18,7 @@ fn free_membrane_hitting_still_air_conserves_total_momentum() {
     }
     let f = FabricParams::default();
     let mats = PartMaterials {
-        parts: vec![(
-            1,
-            PartMaterial::Membrane(
-                MembraneMat::from_fabric(&f, true),
-                f.thickness_m,
-                f.density_kg_m3,
-            ),
-        )],
+        parts: vec![(1, PartMaterial::fabric(&f, true))],
     };
     let solver = SolverParams {
         mass_damping_per_s: 0.0,

@@ -52,8 +52,15 @@ use membrane::{membrane_force, tri_ref, MembraneMat, TriRef};
 /// Material of a part.
 #[derive(Debug, Clone, PartialEq)]
 pub enum PartMaterial {
-    /// Membrane: constants, thickness (m) and density (kg/m^3).
-    Membrane(MembraneMat, f64, f64),
+    /// Membrane.
+    Membrane {
+        /// The fabric law with its layers.
+        law: MembraneMat,
+        /// Thickness, m.
+        thickness_m: f64,
+        /// Density, kg/m^3.
+        density_kg_m3: f64,
+    },
     /// Cable.
     Cable(CableMat),
 }
@@ -61,11 +68,11 @@ pub enum PartMaterial {
 impl PartMaterial {
     /// The membrane of a fabric, with or without the wrinkling law.
     pub fn fabric(f: &FabricParams, wrinkling: bool) -> Self {
-        PartMaterial::Membrane(
-            MembraneMat::from_fabric(f, wrinkling),
-            f.thickness_m,
-            f.density_kg_m3,
-        )
+        PartMaterial::Membrane {
+            law: MembraneMat::from_fabric(f, wrinkling),
+            thickness_m: f.thickness_m,
+            density_kg_m3: f.density_kg_m3,
+        }
     }
 }
 
@@ -341,10 +348,14 @@ impl MaterialTable {
         };
         for (id, m) in &mats.parts {
             match m {
-                PartMaterial::Membrane(mm, th, rho) => {
+                PartMaterial::Membrane {
+                    law,
+                    thickness_m,
+                    density_kg_m3,
+                } => {
                     t.mem_ids.push(*id);
-                    t.mem_mats.push(*mm);
-                    t.mem_td.push((*th, *rho));
+                    t.mem_mats.push(*law);
+                    t.mem_td.push((*thickness_m, *density_kg_m3));
                 }
                 PartMaterial::Cable(c) => {
                     t.cab_ids.push(*id);
