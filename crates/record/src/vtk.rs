@@ -351,6 +351,19 @@ impl Doc {
     }
 }
 
+/// [`check_arrays`] for a grid file's cell and point data.
+fn check_grid_arrays(
+    path: &Path,
+    cell_data: &[DataArray<'_>],
+    cells: usize,
+    point_data: &[DataArray<'_>],
+    points: usize,
+) -> Result<()> {
+    let name = path.display().to_string();
+    check_arrays(&name, "cell", cell_data, cells)?;
+    check_arrays(&name, "point", point_data, points)
+}
+
 fn check_arrays(name: &str, what: &str, arrays: &[DataArray<'_>], tuples: usize) -> Result<()> {
     for a in arrays {
         if a.components == 0 || a.values.len() != a.components * tuples {
@@ -387,15 +400,10 @@ pub fn write_vti(
             grid.spacing
         )));
     }
-    check_arrays(
-        &path.display().to_string(),
-        "cell",
+    check_grid_arrays(
+        path,
         cell_data,
         grid.cell_count(),
-    )?;
-    check_arrays(
-        &path.display().to_string(),
-        "point",
         point_data,
         grid.point_count(),
     )?;
@@ -435,15 +443,10 @@ pub fn write_vtr(
             )));
         }
     }
-    check_arrays(
-        &path.display().to_string(),
-        "cell",
+    check_grid_arrays(
+        path,
         cell_data,
         grid.cell_count(),
-    )?;
-    check_arrays(
-        &path.display().to_string(),
-        "point",
         point_data,
         grid.point_count(),
     )?;
