@@ -355,7 +355,7 @@ fn execute(command: &Command, src: &ConfigSource, host: &mut Terminal) -> u8 {
         Ok(done) => {
             if !host.quiet {
                 println!("{}", done.description);
-                println!("outputs: {}", done.out_dir.display());
+                println!("outputs: {}", out_dir.display());
             }
             0
         }

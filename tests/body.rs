@@ -5,19 +5,11 @@
 mod common;
 use common::run;
 use common::summary;
+use common::write_vtu;
 use std::path::{Path, PathBuf};
 
 use paradyn_canopy::io::write_gmsh;
 
-/// The `.vtu` text paradyn writes for a mesh (the one VTU writer).
-fn write_vtu(
-    m: &paradyn_canopy::Mesh,
-    shape: &paradyn_canopy::Shape,
-    pv: &[(&str, &paradyn_canopy::Shape)],
-    cs: &[(&str, &[f64])],
-) -> String {
-    paradyn_sim::snapshots::mesh_vtu("test.vtu", m, shape, pv, cs).unwrap()
-}
 use paradyn_canopy::{box_body, Mesh};
 
 fn tmp(name: &str) -> PathBuf {

@@ -2,19 +2,12 @@
 //! built-in default configuration (the canopy's three shapes and the payload's surface).
 //! Regenerate with `cargo xtask mesh`.
 
+mod common;
+use common::write_vtu;
 use std::path::Path;
 
 use paradyn_canopy::io::write_gmsh;
 
-/// The `.vtu` text paradyn writes for a mesh (the one VTU writer).
-fn write_vtu(
-    m: &paradyn_canopy::Mesh,
-    shape: &paradyn_canopy::Shape,
-    pv: &[(&str, &paradyn_canopy::Shape)],
-    cs: &[(&str, &[f64])],
-) -> String {
-    paradyn_sim::snapshots::mesh_vtu("test.vtu", m, shape, pv, cs).unwrap()
-}
 use paradyn_canopy::CanopyMesh;
 use paradyn_sim::Config;
 

@@ -56,3 +56,13 @@ pub fn expect_bad(dir: &Path, command: &str, set: &str, needle: &str) {
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(!out.exists());
 }
+
+/// The `.vtu` text paradyn writes for a mesh (the one VTU writer).
+pub fn write_vtu(
+    m: &paradyn_canopy::Mesh,
+    shape: &paradyn_canopy::Shape,
+    pv: &[(&str, &paradyn_canopy::Shape)],
+    cs: &[(&str, &[f64])],
+) -> String {
+    paradyn_sim::snapshots::mesh_vtu("test.vtu", m, shape, pv, cs).unwrap()
+}

@@ -501,12 +501,7 @@ fn skip_to(l: &mut Lines, end: &str) -> Result<(), MeshError> {
 /// as `n1, n2, n3, n3`), `*ELEMENT_DISCRETE` for parts named `line`, `*ELEMENT_BEAM` for the
 /// other two-node parts.
 pub fn write_lsdyna(mesh: &Mesh) -> String {
-    let mut parts: Vec<u32> = mesh
-        .triangle_part
-        .iter()
-        .chain(&mesh.segment_part)
-        .copied()
-        .collect();
+    let mut parts: Vec<u32> = mesh.cell_parts().collect();
     parts.sort_unstable();
     parts.dedup();
     let mut s = String::from("*KEYWORD\n$ paradyn-canopy mesh\n");
@@ -1500,18 +1495,13 @@ $Entities\n0 0 1 0\n3 0 0 0 1 1 0 1 5 0\n$EndEntities\n$Nodes\n1 3\n3 2 0 3\n\
         point_vectors: &[(&str, &crate::mesh::Shape)],
         cell_scalars: &[(&str, &[f64])],
     ) -> String {
-        use crate::mesh::Shape;
         use paradyn_record::vtk::{vtu_text, DataArray, UnstructuredMesh};
-        let pts = |s: &Shape| -> Vec<[f64; 3]> { (0..s.len()).map(|i| s.get(i)).collect() };
-        let vecs: Vec<(&str, Vec<[f64; 3]>)> =
-            point_vectors.iter().map(|(n, v)| (*n, pts(v))).collect();
-        let parts: Vec<i32> = m
-            .triangle_part
+        let vecs: Vec<(&str, Vec<[f64; 3]>)> = point_vectors
             .iter()
-            .chain(&m.segment_part)
-            .map(|&p| p as i32)
+            .map(|(n, v)| (*n, v.points()))
             .collect();
-        let points = pts(shape);
+        let parts: Vec<i32> = m.cell_parts().map(|p| p as i32).collect();
+        let points = shape.points();
         let pd: Vec<DataArray> = vecs.iter().map(|(n, v)| DataArray::vector(n, v)).collect();
         let cd: Vec<DataArray> = cell_scalars
             .iter()
@@ -1574,12 +1564,7 @@ $Entities\n0 0 1 0\n3 0 0 0 1 1 0 1 5 0\n$EndEntities\n$Nodes\n1 3\n3 2 0 3\n\
     fn vtu_round_trip_preserves_the_mesh() {
         let m = small();
         assert!(!m.segments.is_empty() && !m.triangles.is_empty());
-        let mut parts: Vec<u32> = m
-            .triangle_part
-            .iter()
-            .chain(&m.segment_part)
-            .copied()
-            .collect();
+        let mut parts: Vec<u32> = m.cell_parts().collect();
         parts.dedup();
         assert!(parts.len() > 2, "several parts");
         let scal: Vec<f64> = (0..m.triangles.len() + m.segments.len())

@@ -110,6 +110,10 @@ impl Shape {
     pub fn get(&self, i: usize) -> [f64; 3] {
         [self.x[i], self.y[i], self.z[i]]
     }
+    /// The nodes as arrays, in order.
+    pub fn points(&self) -> Vec<[f64; 3]> {
+        (0..self.len()).map(|i| self.get(i)).collect()
+    }
     /// Set node `i`.
     pub fn set(&mut self, i: usize, p: [f64; 3]) {
         self.x[i] = p[0];
@@ -166,6 +170,11 @@ fn norm(a: [f64; 3]) -> f64 {
 }
 
 impl Mesh {
+    /// The part id of every cell: the triangles', then the segments'.
+    pub fn cell_parts(&self) -> impl Iterator<Item = u32> + '_ {
+        self.triangle_part.iter().chain(&self.segment_part).copied()
+    }
+
     /// Area of triangle `t` in shape `s`, m^2.
     pub fn triangle_area(&self, s: &Shape, t: usize) -> f64 {
         let [a, b, c] = self.triangles[t];

@@ -3,8 +3,6 @@
 //! a typed summary, and [`launch`], the one sequence that runs a scenario for the binary, the
 //! Python bindings and `paradyn resume` alike.
 
-use std::path::PathBuf;
-
 use paradyn_core::InputError;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -68,8 +66,6 @@ pub struct Finished {
     pub summary: serde_json::Value,
     /// [`Scenario::describe`] of the summary.
     pub description: String,
-    /// Where the outputs are.
-    pub out_dir: PathBuf,
 }
 
 /// Run scenario `S` with the configuration `src`: load and validate it, read the inputs
@@ -92,6 +88,5 @@ pub fn launch<S: Scenario>(src: &ConfigSource, host: &mut dyn Host) -> Result<Fi
     Ok(Finished {
         description: S::describe(&summary),
         summary: value,
-        out_dir: ctx.out_dir.clone(),
     })
 }

@@ -84,17 +84,15 @@ pub fn mesh_vtu(
     cell_scalars: &[(&str, &[f64])],
 ) -> Result<String, SimError> {
     use paradyn_record::vtk::{vtu_text, UnstructuredMesh};
-    let points =
-        |s: &paradyn_canopy::Shape| -> Vec<[f64; 3]> { (0..s.len()).map(|i| s.get(i)).collect() };
-    let vectors: Vec<(&str, Vec<[f64; 3]>)> =
-        point_vectors.iter().map(|(n, v)| (*n, points(v))).collect();
-    let parts: Vec<i32> = mesh
-        .triangle_part
+    let vectors: Vec<(&str, Vec<[f64; 3]>)> = point_vectors
         .iter()
-        .chain(&mesh.segment_part)
-        .map(|&p| i32::try_from(p).unwrap_or(i32::MAX))
+        .map(|(n, v)| (*n, v.points()))
         .collect();
-    let pts = points(positions);
+    let parts: Vec<i32> = mesh
+        .cell_parts()
+        .map(|p| i32::try_from(p).unwrap_or(i32::MAX))
+        .collect();
+    let pts = positions.points();
     let pd: Vec<DataArray> = vectors
         .iter()
         .map(|(n, v)| DataArray::vector(n, v))

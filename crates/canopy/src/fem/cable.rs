@@ -64,14 +64,7 @@ pub fn cable_force_opt(
 mod tests {
     use super::*;
 
-    fn mat() -> CableMat {
-        CableMat {
-            ea: 1000.0,
-            mass_per_length: 0.01,
-            damping: 5.0,
-            table: vec![],
-        }
-    }
+    use crate::material::cable::test_mat as mat;
 
     #[test]
     fn compressed_cable_carries_no_force() {

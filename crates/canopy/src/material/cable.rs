@@ -151,18 +151,22 @@ pub fn tabulated_or_linear(table: &[[f64; 2]], ea: f64, eps: f64) -> f64 {
     prev[1] + slope * (eps - prev[0])
 }
 
+/// The linear cable of the cable tests (`ea` 1000 N, 0.01 kg/m, damping 5 N s).
+#[cfg(test)]
+pub(crate) fn test_mat() -> CableMat {
+    CableMat {
+        ea: 1000.0,
+        mass_per_length: 0.01,
+        damping: 5.0,
+        table: vec![],
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn mat() -> CableMat {
-        CableMat {
-            ea: 1000.0,
-            mass_per_length: 0.01,
-            damping: 5.0,
-            table: vec![],
-        }
-    }
+    use super::test_mat as mat;
 
     #[test]
     fn table_energy_integrates_tension() {
