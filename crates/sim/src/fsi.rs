@@ -110,6 +110,14 @@ pub struct FsiSystem {
     pub payload_body: Option<RigidPayload>,
     payload_drag_area_m2: f64,
     started: bool,
+    /// The held nodes (they move with O).
+    held: Vec<u32>,
+    /// Remove the canopy's rigid rotation about O from the node velocities after every
+    /// coupled step (`coeffs.hold = "attitude"`): the best-fit rotation of
+    /// [`FsiSystem::parachute_rate_w`], so the fabric deforms freely and the canopy keeps its
+    /// attitude, the reaction to the aerodynamic moment spread over the nodes in proportion
+    /// to `m r`.
+    pub hold_attitude: bool,
 }
 
 /// The air of a flight case at height `z_m` above its ground, with a wind: the sounding's
@@ -155,6 +163,103 @@ pub fn coupled_wind_note(inputs: &FlightInputs) -> Option<String> {
             parts.join(" and ")
         )
     })
+}
+
+/// How the relaxation of [`relaxed_shape`] went.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Relaxation {
+    /// Uniform pressure jump, Pa.
+    pub pressure_pa: f64,
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// Kinetic energy at the end over its peak.
+    pub kinetic_energy_ratio: f64,
+    /// Pull of the lines on O at the end, N (along the axis).
+    pub pull_n: f64,
+    /// Projected area normal to the axis, design shape and relaxed, m^2.
+    pub projected_area_m2: [f64; 2],
+    /// Largest engineering strain of a membrane edge against the stress-free (constructed)
+    /// geometry, design shape and relaxed.
+    pub max_edge_strain: [f64; 2],
+}
+
+/// The canopy's static shape under a uniform pressure jump `pressure_pa` (inside to
+/// outside), O held, from the inflated design shape: the structure alone with mass damping
+/// (60 / s) until its kinetic energy has fallen below 1e-8 of its peak (at least 0.3 s, at
+/// most 1.5 s; 0.83 s on the coarse mesh), without gravity. The lines' pull on O then
+/// balances the net pressure force to 1 % (tested).
+///
+/// The design shape wraps the flat-pattern gores onto a sphere and bulges them between the
+/// seams at constant height, which keeps the seams' and the hoops' lengths but stretches the
+/// fabric across the gores by up to 15-20 % near the disk edge (measured on the default
+/// mesh): released as it is, it springs (nodes at 30-45 m/s within 2 ms, 5 kJ of kinetic
+/// energy on the coarse mesh with no load at all). The relaxed shape is the start of the
+/// flexible `coeffs` runs (docs/fsi.md).
+pub fn relaxed_shape(
+    cfg: &Config,
+    mesh: &CanopyMesh,
+    pressure_pa: f64,
+) -> Result<(Shape, Relaxation), InputError> {
+    let mut canopy = cfg.canopy.clone();
+    canopy.solver.mass_damping_per_s = 60.0;
+    let s = Structure::dgb(mesh, &canopy, &cfg.lines)?;
+    let mut st = State::at_rest(&mesh.inflated);
+    let mut loads = Loads::zeros(&s);
+    loads.pressure.iter_mut().for_each(|v| *v = pressure_pa);
+    let mut ws = s.workspace();
+    let input = StepInput {
+        dt: s.stable_dt(),
+        gravity: [0.0; 3],
+        attachment: Some(([0.0; 3], [0.0; 3])),
+    };
+    let axis = [0.0, 0.0, 1.0];
+    let strain = |st: &State| {
+        let m = &mesh.mesh;
+        let mut worst: f64 = 0.0;
+        for t in &m.triangles {
+            for e in 0..3 {
+                let (a, b) = (t[e] as usize, t[(e + 1) % 3] as usize);
+                let l0 = m.nodes.dist(a as u32, b as u32);
+                let (p, q) = (st.pos(a), st.pos(b));
+                let l1 =
+                    ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+                worst = worst.max((l1 - l0) / l0);
+            }
+        }
+        worst
+    };
+    let (a0, e0) = (s.projected_area(&st, axis), strain(&st));
+    s.start(&mut st, &loads, &input, &mut ws);
+    let (mut t, mut peak, mut ke, mut pull) = (0.0, 0.0f64, 0.0, 0.0);
+    while t < 1.5 {
+        let r = s.step(&mut st, &loads, &input, &mut ws);
+        t += input.dt;
+        if r.non_finite_node.is_some() {
+            return Err(InputError::new(
+                "canopy",
+                "the canopy's relaxation under the dynamic pressure diverged",
+            ));
+        }
+        ke = r.kinetic_energy_j;
+        peak = peak.max(ke);
+        pull = r.attachment_force_n[2];
+        if t >= 0.3 && ke <= 1e-8 * peak {
+            break;
+        }
+    }
+    let mut shape = mesh.inflated.clone();
+    for i in 0..shape.len() {
+        shape.set(i, st.pos(i));
+    }
+    let rel = Relaxation {
+        pressure_pa,
+        time_s: t,
+        kinetic_energy_ratio: if peak > 0.0 { ke / peak } else { 0.0 },
+        pull_n: pull,
+        projected_area_m2: [a0, s.projected_area(&st, axis)],
+        max_edge_strain: [e0, strain(&st)],
+    };
+    Ok((shape, rel))
 }
 
 /// Atmosphere at a geometric altitude as the fluid's ambient air with a wind.
@@ -357,6 +462,8 @@ impl FsiSystem {
             payload_drag_area_m2: cx0 * std::f64::consts::PI * d * d / 4.0,
             payload_body: None,
             started: false,
+            held: fixed_nodes.to_vec(),
+            hold_attitude: false,
         })
     }
 
@@ -384,6 +491,18 @@ impl FsiSystem {
     pub fn projected_area_m2(&self) -> f64 {
         self.structure
             .projected_area(&self.state, self.canopy_axis())
+    }
+
+    /// Release every held node but `keep` (they move under their loads from now on; `coeffs`
+    /// holds the canopy rigid while the flow starts).
+    pub fn release(&mut self, keep: &[u32]) {
+        let keep: std::collections::BTreeSet<u32> = keep.iter().copied().collect();
+        for &i in &self.held {
+            if !keep.contains(&i) {
+                self.structure.release_node(i as usize);
+            }
+        }
+        self.held.retain(|i| keep.contains(i));
     }
 
     /// Advance one coupled step of at most `dt_max` (s). Never fails; faults are reported.
@@ -496,6 +615,32 @@ impl FsiSystem {
         }
         out.substeps = nsub;
         out.line_force_n = fline;
+        if self.hold_attitude {
+            // O has moved by w dt in the substeps' attachment; measure about its new place.
+            let o_new = Vec3::new(
+                self.o_m[0] + w[0] * dt,
+                self.o_m[1] + w[1] * dt,
+                self.o_m[2] + w[2] * dt,
+            );
+            let om = {
+                let saved = self.o_m;
+                self.o_m = o_new.into();
+                let om = self.parachute_rate_w();
+                self.o_m = saved;
+                om
+            };
+            let st = &mut self.state;
+            for k in 0..st.len() {
+                if self.structure.masses()[k] <= 0.0 {
+                    continue;
+                }
+                let r = Vec3::new(st.x[k], st.y[k], st.z[k]) - o_new;
+                let dv = om.cross(&r);
+                st.vx[k] -= dv.x;
+                st.vy[k] -= dv.y;
+                st.vz[k] -= dv.z;
+            }
+        }
         // 5. O moves with the grid; then the payload's velocity.
         for d in 0..3 {
             self.o_m[d] += w[d] * dt;
@@ -729,5 +874,45 @@ mod wind_tests {
             [0.0, 0.0, z],
         );
         assert_eq!(calm, [0.0; 3]);
+    }
+}
+
+#[cfg(test)]
+mod relax_tests {
+    use super::*;
+
+    /// The design shape is far from equilibrium (the gores' bulge stretches the fabric by
+    /// more than 10 %); relaxed under a uniform pressure with O held it comes to rest with the
+    /// fabric's strain a few per cent and the lines' pull on O equal to the net pressure
+    /// force on the relaxed shape (a static equilibrium, which can fail if the relaxation
+    /// stops early or the loads are misapplied).
+    #[test]
+    fn the_relaxed_shape_is_a_static_equilibrium_under_the_pressure() {
+        let mut cfg = Config::default();
+        cfg.canopy.mesh.disk_radial_divisions = 10;
+        cfg.canopy.mesh.band_divisions = 4;
+        cfg.canopy.mesh.hoop_divisions = 3;
+        cfg.canopy.mesh.line_divisions = 8;
+        let mesh = CanopyMesh::generate(&cfg.canopy, &cfg.lines);
+        let p = 500.0;
+        let (shape, r) = relaxed_shape(&cfg, &mesh, p).unwrap();
+        eprintln!("{r:?}");
+        assert!(r.max_edge_strain[0] > 0.10, "design shape: {r:?}");
+        assert!(r.max_edge_strain[1] < 0.05, "relaxed: {r:?}");
+        assert!(r.kinetic_energy_ratio <= 1e-5 && r.time_s < 1.5, "{r:?}");
+        // Net pressure force along the axis on the relaxed triangles.
+        let mut fz = 0.0;
+        for t in &mesh.mesh.triangles {
+            let x = t.map(|v| shape.get(v as usize));
+            fz += 0.5 * p * paradyn_canopy::triangle_cross(x)[2];
+        }
+        assert!(
+            (r.pull_n - fz).abs() < 0.01 * fz.abs(),
+            "pull {} N against the pressure force {fz} N",
+            r.pull_n
+        );
+        // The relaxed canopy is open: its projected area within 20 % of the design shape's.
+        let [a0, a1] = r.projected_area_m2;
+        assert!((a1 - a0).abs() < 0.2 * a0, "{a0} -> {a1}");
     }
 }

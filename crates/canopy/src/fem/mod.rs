@@ -754,6 +754,12 @@ impl Structure {
         self.inv_mass[i] = 0.0;
     }
 
+    /// Let a node held by [`Structure::fix_node`] move again with its lumped mass.
+    pub fn release_node(&mut self, i: usize) {
+        let m = self.mass[i];
+        self.inv_mass[i] = if m > 0.0 { 1.0 / m } else { 0.0 };
+    }
+
     /// A workspace for this structure.
     pub fn workspace(&self) -> Workspace {
         Workspace {

@@ -1,10 +1,15 @@
 //! `paradyn coeffs`: canopy drag and pitching-moment coefficients against angle of attack
 //! from coupled runs (the paper's Fig. 11), written as a table the flight model reads.
 //!
-//! Each angle is a wind-tunnel run: the canopy starts from the inflated design shape with the
-//! confluence point O and the vent ring held (moving with the system, so the canopy keeps its
-//! attitude), the system moves at `speed_mps` in the direction at `alpha` from the canopy
-//! axis ([`FsiSystem::velocity_direction`]), and the grid moves with it. The aerodynamic force
+//! Each angle is a wind-tunnel run: the system moves at `speed_mps` in the direction at
+//! `alpha` from the canopy axis ([`FsiSystem::velocity_direction`]), and the grid with it.
+//! The flexible canopy starts from the design shape relaxed under the dynamic pressure
+//! (`start_shape`, [`crate::fsi::relaxed_shape`]: the design shape itself is far from
+//! equilibrium), is held rigid while the impulsive start's transient passes (`release_s`)
+//! and is then free but for the confluence point O and its attitude (`hold`: the canopy's
+//! rigid rotation about O is removed after every step, [`FsiSystem::hold_attitude`]; or the
+//! vent ring held, the earlier procedure, which folds the band from about 20 deg). The
+//! rigid canopy (`rigid`) holds the design shape throughout. The aerodynamic force
 //! is the sum of the coupling forces on the canopy and the moment is taken about O. Each run
 //! goes on until the loads are statistically steady (the means over the last two windows of
 //! `window_s` after `average_from_s` agree within `settle_tolerance`, checked every quarter
@@ -44,7 +49,7 @@ mod body;
 
 use crate::fsi::FsiSystem;
 use crate::fsi_out::{FsiRecorder, FsiRow};
-use crate::params::Config;
+use crate::params::{CoeffsHold, CoeffsStart, Config};
 use crate::params::PayloadMode;
 use crate::setup::{read_flight_inputs, FlightInputs};
 use crate::{Loaded, RunContext, Scenario, SimError};
@@ -91,6 +96,9 @@ pub struct CoeffsSummary {
     pub coupling_method: paradyn_coupling::Method,
     /// The canopy was held rigid.
     pub rigid: bool,
+    /// The flexible canopy's start shape from the design shape's relaxation under the
+    /// dynamic pressure (`coeffs.start_shape = "relaxed"`; null otherwise).
+    pub start_relaxation: Option<crate::fsi::Relaxation>,
     /// Mach number of the runs.
     pub mach: f64,
     /// Wall time, s.
@@ -131,7 +139,14 @@ pub enum Model {
 
 /// One angle's tunnel: the canopy's coupled system or a rigid body.
 enum Tunnel {
-    Canopy { sys: Box<FsiSystem>, alpha_deg: f64 },
+    Canopy {
+        sys: Box<FsiSystem>,
+        alpha_deg: f64,
+        /// Pending release (`coeffs.release_s`): its time and the nodes held after it.
+        release: Option<(f64, Vec<u32>)>,
+        /// After the release, hold the attitude (`coeffs.hold = "attitude"`).
+        hold_attitude: bool,
+    },
     Body(Box<BodyTunnel>),
 }
 
@@ -150,7 +165,19 @@ impl Tunnel {
     /// One coupled step: the row (coefficients on the references `s`, `l`) or the fault.
     fn step(&mut self, dt_max: f64, s: f64, l: f64) -> Result<FsiRow, String> {
         match self {
-            Tunnel::Canopy { sys, alpha_deg } => {
+            Tunnel::Canopy {
+                sys,
+                alpha_deg,
+                release,
+                hold_attitude,
+            } => {
+                if let Some((at, keep)) = release {
+                    if sys.time_s() >= *at - 1e-12 {
+                        sys.release(keep);
+                        sys.hold_attitude = *hold_attitude;
+                        *release = None;
+                    }
+                }
                 let r = sys.step(dt_max);
                 match r.fault {
                     Some(f) => Err(format!(
@@ -311,13 +338,17 @@ pub fn run_angle(
     let ((s_ref, l_ref), mut tunnel) = match model {
         Model::Canopy(mesh) => {
             let all: Vec<u32>;
-            let held: &[u32] = if cp.rigid {
+            // Rigid, or held rigid until the release: every node; else as `coeffs.hold` says.
+            let vent_hold = cp.hold == CoeffsHold::Vent;
+            let held: &[u32] = if cp.rigid || cp.release_s > 0.0 {
                 all = (0..mesh.inflated.len() as u32).collect();
                 &all
-            } else {
+            } else if vent_hold {
                 &mesh.vent
+            } else {
+                &[]
             };
-            let sys = FsiSystem::new(
+            let mut sys = FsiSystem::new(
                 cfg,
                 &fsi,
                 inputs,
@@ -330,11 +361,18 @@ pub fn run_angle(
                 held,
                 &paradyn_core::frames::world_from_descent(),
             )?;
+            let keep = if vent_hold { mesh.vent.clone() } else { Vec::new() };
+            let release = (!cp.rigid).then_some((cp.release_s, keep));
+            if cp.release_s == 0.0 {
+                sys.hold_attitude = !cp.rigid && !vent_hold;
+            }
             (
                 (cfg.canopy.nominal_area_m2(), cfg.canopy.dc()),
                 Tunnel::Canopy {
                     sys: Box::new(sys),
                     alpha_deg,
+                    release: release.filter(|r| r.0 > 0.0),
+                    hold_attitude: !vent_hold,
                 },
             )
         }
@@ -348,7 +386,14 @@ pub fn run_angle(
     let mut steps = 0usize;
     let mut settled = false;
     // Settling is checked every quarter window.
-    let mut next_check = cp.average_from_s + 2.0 * cp.window_s;
+    // The flexible canopy is averaged only after its release.
+    let flexible = matches!(model, Model::Canopy(_)) && !cp.rigid;
+    let average_from = if flexible {
+        cp.average_from_s.max(cp.release_s)
+    } else {
+        cp.average_from_s
+    };
+    let mut next_check = average_from + 2.0 * cp.window_s;
     // Normal to the velocity in the plane of the angle: (cos alpha, 0, sin alpha).
     let ar = alpha_deg.to_radians();
     let lift_dir = [ar.cos(), 0.0, ar.sin()];
@@ -359,7 +404,7 @@ pub fn run_angle(
             SimError::Diverged(format!("alpha = {alpha_deg} deg, step {steps}: {e}"))
         })?;
         let now = tunnel.time_s();
-        if now >= cp.average_from_s {
+        if now >= average_from {
             let qs = 0.5 * tunnel.fluid().ambient().rho * row.speed_mps * row.speed_mps * s_ref;
             let f = [row.aero_force_x_n, row.aero_force_y_n, row.aero_force_z_n];
             samples.t.push(now);
@@ -381,7 +426,7 @@ pub fn run_angle(
                 &sm.cm,
                 &sm.cl,
                 now,
-                cp.average_from_s,
+                average_from,
                 cp.window_s,
                 cp.settle_tolerance,
             ) {
@@ -415,7 +460,7 @@ pub fn run_angle(
     tunnel.snapshots(cfg, ctx, rec, k)?;
     // The averaging window: the last window_s of the run, not before average_from_s.
     let end = tunnel.time_s();
-    let start = (end - cp.window_s).max(cp.average_from_s);
+    let start = (end - cp.window_s).max(average_from);
     let sm = &samples;
     let lo = sm.t.partition_point(|&x| x < start);
     let mean = |y: &[f64]| mean_std(&y[lo..]);
@@ -544,6 +589,33 @@ impl Scenario for CoeffsScenario {
         let cp = &cfg.coeffs;
         let start = std::time::Instant::now();
         let mut rec = FsiRecorder::open(ctx, &loaded.resolved_toml, "history.csv")?;
+        let mut run = run;
+        let mut relaxation = None;
+        if let (Model::Canopy(mesh), false, CoeffsStart::Relaxed) =
+            (&mut run.model, cp.rigid, cp.start_shape)
+        {
+            let rho = crate::fsi::ambient_at(cp.altitude_m, [0.0; 3]).rho;
+            let q = 0.5 * rho * cp.speed_mps * cp.speed_mps;
+            let (shape, r) = crate::fsi::relaxed_shape(cfg, mesh, q)?;
+            rec.log(
+                0.0,
+                LogLevel::Info,
+                &format!(
+                    "start shape: the design shape relaxed under q = {q:.0} Pa in {:.2} s \
+                     (kinetic energy {:.1e} of its peak): projected area {:.2} -> {:.2} m2, \
+                     largest fabric strain {:.3} -> {:.3}, pull {:.0} N",
+                    r.time_s,
+                    r.kinetic_energy_ratio,
+                    r.projected_area_m2[0],
+                    r.projected_area_m2[1],
+                    r.max_edge_strain[0],
+                    r.max_edge_strain[1],
+                    r.pull_n
+                ),
+            );
+            mesh.inflated = shape;
+            relaxation = Some(r);
+        }
         let n = cp.alpha_deg.len();
         // Progress in simulated milliseconds over all angles.
         ctx.progress.start("coeffs", 1e3 * n as f64 * cp.t_end_s);
@@ -729,6 +801,7 @@ impl Scenario for CoeffsScenario {
             speed_mps: cp.speed_mps,
             coupling_method: coupling_method(cfg),
             rigid: cp.rigid,
+            start_relaxation: relaxation,
             mach: cp.mach.unwrap_or_else(|| {
                 let a = crate::fsi::ambient_at(cp.altitude_m, [0.0; 3]);
                 let p = cfg.fsi.ambient_pressure_pa.unwrap_or(a.p);

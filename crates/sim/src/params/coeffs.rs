@@ -32,6 +32,21 @@ pub struct CoeffsParams {
     pub batches: usize,
     /// Largest coupled step, s. Default 1e-3.
     pub dt_max_s: f64,
+    /// The flexible canopy is held rigid in its start shape until this time, s, then
+    /// released to `hold`: the impulsive start's pressure pulses (`rho c V`, 11 kPa at
+    /// 30 m/s, against a dynamic pressure of 500 Pa) meet a rigid canopy, and the fabric
+    /// takes over an established flow with its inside pressurised, as coupled parachute
+    /// studies start from a rigid canopy's flow field. The flexible canopy's averaging
+    /// starts at the later of this and `average_from_s`. Below `t_end_s`; not used by
+    /// `rigid` or `body` runs. Default 0.2 (6 m of travel, 1.2 canopy diameters).
+    pub release_s: f64,
+    /// How the flexible canopy keeps its attitude once released: `"attitude"` (O held and
+    /// the canopy's rigid rotation about O removed from the node velocities after every
+    /// coupled step, so the reaction to the aerodynamic moment is spread over the canopy's
+    /// mass and the fabric deforms freely) or `"vent"` (O and the vent ring held, the
+    /// procedure before 2026-12-23: the reaction concentrates at the vent and folds the
+    /// band from about 20 deg). Default `"attitude"`.
+    pub hold: CoeffsHold,
     /// Run at this Mach number instead of the atmosphere's (`speed_mps` over its speed of
     /// sound, 0.088 at the defaults): the ambient pressure is lowered to
     /// `rho V^2 / (gamma M^2)` at the same density, so the dynamic pressure and the Reynolds
@@ -42,6 +57,12 @@ pub struct CoeffsParams {
     /// fluid's and the coupling's part of the drag from the fabric's deformation. Default
     /// false (the flexible canopy).
     pub rigid: bool,
+    /// The flexible canopy's start shape: `"relaxed"` (the design shape brought to rest
+    /// under a uniform pressure jump of the dynamic pressure `rho V^2 / 2`, O held:
+    /// `crate::fsi::relaxed_shape`) or `"design"` (the generator's inflated shape as it is,
+    /// which is far from equilibrium and springs when released). The rigid canopy
+    /// (`rigid = true`) always holds the design shape. Default `"relaxed"`.
+    pub start_shape: CoeffsStart,
     /// A rigid body instead of the canopy (`{ mesh = "FILE", reference_area_m2 = A,
     /// reference_length_m = L }`): the same procedure on the mesh's triangles, held rigid,
     /// the moment about the mesh origin; writes `payload-coefficients.csv`
@@ -61,8 +82,11 @@ impl Default for CoeffsParams {
             settle_tolerance: 0.01,
             batches: 5,
             dt_max_s: 1e-3,
+            release_s: 0.2,
+            hold: CoeffsHold::Attitude,
             mach: None,
             rigid: false,
+            start_shape: CoeffsStart::Relaxed,
             body: None,
         }
     }
@@ -110,6 +134,15 @@ impl CoeffsParams {
                 ),
             ));
         }
+        if !(self.release_s >= 0.0 && self.release_s < self.t_end_s) {
+            return Err(InputError::new(
+                "coeffs.release_s",
+                format!(
+                    "must be in [0, t_end_s = {}), got {}",
+                    self.t_end_s, self.release_s
+                ),
+            ));
+        }
         check::in_range("settle_tolerance", self.settle_tolerance, 0.0, 1.0).map_err(w)?;
         if let Some(m) = self.mach {
             check::in_range("mach", m, 1e-3, 0.6).map_err(w)?;
@@ -125,6 +158,26 @@ impl CoeffsParams {
         }
         Ok(())
     }
+}
+
+/// `coeffs.start_shape`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CoeffsStart {
+    /// The design shape relaxed under the dynamic pressure.
+    Relaxed,
+    /// The design shape.
+    Design,
+}
+
+/// `coeffs.hold`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CoeffsHold {
+    /// O held, the canopy's rigid rotation about O removed.
+    Attitude,
+    /// O and the vent ring held.
+    Vent,
 }
 
 /// Config section `coeffs.body`.

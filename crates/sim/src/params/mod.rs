@@ -16,7 +16,7 @@ pub mod fsi;
 pub mod inflate;
 pub mod limits;
 
-pub use coeffs::{BodyParams, CoeffsParams};
+pub use coeffs::{BodyParams, CoeffsHold, CoeffsParams, CoeffsStart};
 pub use drop::DropParams;
 pub use fluid::{FluidConfig, FluidOutput};
 pub use fsi::{FsiParams, PayloadMode};
