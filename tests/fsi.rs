@@ -57,6 +57,16 @@ fn inflation_from_the_folded_cone_opens_decelerates_and_is_thread_independent() 
         f("max_penetration_over_cell")
     );
     assert_eq!(s["diverged"], false);
+    // The Pflanz reference is evaluated on the run's own fill: a growth exponent of order
+    // one to a few, a finite mass, and a line-load factor below the infinite-mass 1.
+    let n = f("area_growth_exponent");
+    assert!(n > 0.3 && n < 10.0, "n {n}");
+    assert!(f("system_mass_kg") > 100.0 && f("ballistic_parameter") > 0.0);
+    let (x1, x1_line) = (
+        f("pflanz_opening_load_factor"),
+        f("pflanz_line_load_factor"),
+    );
+    assert!(x1 > 0.0 && x1 <= 1.0 && x1_line < x1, "{x1} {x1_line}");
     for name in [
         "inflation.csv",
         "run.mcap",
@@ -185,6 +195,64 @@ fn coefficients_are_mirror_symmetric_and_feed_the_flight_model() {
     ok(&o);
 }
 
+/// One coarse flexible `coeffs` run at 20 deg (0.7 s) with extra settings: the mean
+/// projected area over its window and its C_D.
+fn flexible_at_20_deg(name: &str, extra: &[&str]) -> (f64, f64) {
+    let out = tmp(name).join("run");
+    let mut args = vec![
+        "coeffs",
+        "--config",
+        COARSE,
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "coeffs.alpha_deg=[20]",
+        "--set",
+        "coeffs.t_end_s=0.7",
+        "--set",
+        "coeffs.window_s=0.2",
+    ];
+    for e in extra {
+        args.push("--set");
+        args.push(e);
+    }
+    ok(&run(&args));
+    let text = std::fs::read_to_string(out.join("coefficients.csv")).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let row: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let col = |k: &str| row[head.iter().position(|h| *h == k).unwrap()];
+    (col("projected_area_m2"), col("cd"))
+}
+
+/// The flexible canopy at 20 deg under the embedded coupling: started from the design shape,
+/// released at once and held at its vent ring (the procedure before 2026-12-23), it folds to
+/// a few per cent of its area (measured: 0.70 m^2 of 16 at 1.5 s); with the default start
+/// (relaxed shape, held rigid for 0.2 s, then only its attitude held) it stays open.
+#[test]
+fn the_flexible_canopy_stays_open_at_20_deg() {
+    let (a, cd) = flexible_at_20_deg("open-20", &[]);
+    eprintln!("default: projected area {a:.2} m2, C_D {cd:.3}");
+    // Relaxed design shape: 17.2 m^2 (fsi::relaxed_shape's test).
+    assert!(a > 14.0 && cd > 0.6, "area {a}, C_D {cd}");
+    let (a, cd) = flexible_at_20_deg(
+        "folds-20",
+        &[
+            "coeffs.start_shape=\"design\"",
+            "coeffs.release_s=0",
+            "coeffs.hold=\"vent\"",
+        ],
+    );
+    eprintln!("old procedure: projected area {a:.2} m2, C_D {cd:.3}");
+    assert!(a < 8.0 && cd < 0.4, "area {a}, C_D {cd}");
+}
+
 fn expect_bad(command: &str, set: &str, needle: &str) {
     let d = tmp(&format!("bad-{command}-{}", needle.replace('.', "-")));
     common::expect_bad(&d, command, set, needle);
@@ -204,6 +272,13 @@ fn bad_fsi_inputs_exit_2_naming_the_key() {
     expect_bad("coeffs", "coeffs.window_s=2", "coeffs.window_s");
     expect_bad("coeffs", "coeffs.batches=1", "coeffs.batches");
     expect_bad("coeffs", "coeffs.mach=0.9", "coeffs.mach");
+    expect_bad("coeffs", "coeffs.release_s=1.5", "coeffs.release_s");
+    expect_bad("coeffs", "coeffs.hold=\"sideways\"", "coeffs.hold");
+    expect_bad(
+        "coeffs",
+        "coeffs.start_shape=\"flat\"",
+        "coeffs.start_shape",
+    );
     expect_bad(
         "inflate",
         "fsi.ambient_pressure_pa=-5",

@@ -13,6 +13,7 @@ pub mod integrate;
 pub mod linear;
 pub mod loads;
 pub mod model;
+pub mod opening;
 pub mod params;
 pub mod sounding;
 pub mod tables;

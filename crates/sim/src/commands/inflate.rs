@@ -14,7 +14,11 @@
 //! - `fill_constant_n = t_f V_ls / D0` with the line-stretch speed V_ls;
 //! - `peak_line_force_n` and `opening_load_factor = F_peak / (q_ls (C_D S)_end)`, the
 //!   measured steady drag area `(C_D S)_end` (the mean of `drag / q` over the last quarter);
-//! - `steady_cd`: `(C_D S)_end / S0`.
+//! - `steady_cd`: `(C_D S)_end / S0`;
+//! - the Pflanz (Knacke finite-mass) reference for the opening load with the run's own fill
+//!   time, drag area, fitted area-growth exponent and mass ([`paradyn_flight::opening`]):
+//!   `pflanz_opening_load_factor` on the system's drag, `pflanz_line_load_factor` on the
+//!   line force (comparable with `opening_load_factor`).
 
 use paradyn_canopy::CanopyMesh;
 use paradyn_core::InputError;
@@ -78,12 +82,50 @@ pub struct InflateSummary {
     pub steady_cd: f64,
     /// `F_peak / (q_ls (C_D S)_end)`.
     pub opening_load_factor: f64,
+    /// Exponent `n` of the fill's area growth, `(A_p - A_p0) / (A_p,ss - A_p0) = (t / t_f)^n`,
+    /// fitted (log-log least squares through `tau = 1`) over `0.1 t_f < t <= t_f`.
+    pub area_growth_exponent: f64,
+    /// Mass decelerated by the canopy in the Pflanz method: payload plus canopy and lines, kg
+    /// (infinite with `inflate.payload = "fixed"`).
+    pub system_mass_kg: f64,
+    /// Pflanz's ballistic parameter `A = 2 m / (rho (C_D S)_end V_ls t_f)`.
+    pub ballistic_parameter: f64,
+    /// The Pflanz (Knacke finite-mass) opening-load factor `X1` for this fill time, drag area,
+    /// growth exponent and mass ([`paradyn_flight::opening`]), on the whole system's drag.
+    pub pflanz_opening_load_factor: f64,
+    /// The same on the line force at O: `X1 m_payload / m` (the lines decelerate the payload
+    /// only), comparable with `opening_load_factor`.
+    pub pflanz_line_load_factor: f64,
     /// Largest penetration of the canopy into the coupling surface, m.
     pub max_penetration_m: f64,
     /// `max_penetration_m` over the smallest cell width.
     pub max_penetration_over_cell: f64,
     /// The run diverged.
     pub diverged: bool,
+}
+
+/// The fill's area-growth exponent `n` (see [`InflateSummary::area_growth_exponent`]; NaN
+/// without a fill time or with fewer than three usable rows).
+pub fn area_growth_exponent(rows: &[FsiRow], t_f: f64, a_ss: f64) -> f64 {
+    let Some(first) = rows.first() else {
+        return f64::NAN;
+    };
+    let (t0, a0) = (first.t_s, first.projected_area_m2);
+    let (mut sxy, mut sxx, mut k) = (0.0, 0.0, 0);
+    for r in rows {
+        let tau = (r.t_s - t0) / (t_f - t0);
+        let a = (r.projected_area_m2 - a0) / (a_ss - a0);
+        if tau > 0.1 && tau <= 1.0 && a > 0.0 {
+            sxy += a.ln() * tau.ln();
+            sxx += tau.ln() * tau.ln();
+            k += 1;
+        }
+    }
+    if k < 3 || sxx <= 0.0 {
+        f64::NAN
+    } else {
+        sxy / sxx
+    }
 }
 
 /// The inflation scenario.
@@ -165,6 +207,25 @@ impl Scenario for InflateScenario {
         )?;
         let fig = inflation_figures(&rows, rho);
         let q_ls = 0.5 * rho * ip.speed_mps * ip.speed_mps;
+        let n_growth = area_growth_exponent(&rows, fig.fill_time_s, fig.steady_projected_area_m2);
+        let payload_kg = run.inputs.payload.mass_kg;
+        let m_sys = match ip.payload {
+            PayloadMode::Free => payload_kg + sys.structure.masses().iter().sum::<f64>(),
+            PayloadMode::Fixed => f64::INFINITY,
+        };
+        let a_ball = paradyn_flight::opening::ballistic_parameter(
+            m_sys,
+            rho,
+            fig.steady_drag_area_m2,
+            ip.speed_mps,
+            fig.fill_time_s,
+        );
+        let x1 = paradyn_flight::opening::pflanz_opening_load_factor(n_growth, a_ball).0;
+        let x1_line = if m_sys.is_finite() {
+            x1 * payload_kg / m_sys
+        } else {
+            x1
+        };
         let cells = sys.fluid.grid().n_cells();
         let dx_min = (0..3)
             .map(|d| {
@@ -266,6 +327,11 @@ impl Scenario for InflateScenario {
             steady_drag_area_m2: steady(fig.steady_drag_area_m2),
             steady_cd: steady(fig.steady_drag_area_m2 / s0),
             opening_load_factor: steady(fig.peak_line_force_n / (q_ls * fig.steady_drag_area_m2)),
+            area_growth_exponent: steady(n_growth),
+            system_mass_kg: m_sys,
+            ballistic_parameter: steady(a_ball),
+            pflanz_opening_load_factor: steady(x1),
+            pflanz_line_load_factor: steady(x1_line),
             max_penetration_m: max_pen,
             max_penetration_over_cell: max_pen / dx_min,
             diverged: failure.is_some(),
@@ -282,7 +348,7 @@ impl Scenario for InflateScenario {
 
     fn describe(s: &InflateSummary) -> String {
         format!(
-            "inflation: {} coupled steps to t = {:.3} s in {:.1} s\nfill time {:.3} s (n = {:.2}), projected area {:.1} m2, steady C_D {:.3}\npeak line force {:.0} N at {:.3} s, opening-load factor {:.2}; final speed {:.2} m/s",
+            "inflation: {} coupled steps to t = {:.3} s in {:.1} s\nfill time {:.3} s (n = {:.2}), projected area {:.1} m2, steady C_D {:.3}\npeak line force {:.0} N at {:.3} s, opening-load factor {:.2} (Pflanz, n = {:.2}, A = {:.2}: {:.2} on the lines); final speed {:.2} m/s",
             s.coupled_steps,
             s.t_end_s,
             s.wall_time_s,
@@ -293,6 +359,9 @@ impl Scenario for InflateScenario {
             s.peak_line_force_n,
             s.peak_line_force_t_s,
             s.opening_load_factor,
+            s.area_growth_exponent,
+            s.ballistic_parameter,
+            s.pflanz_line_load_factor,
             s.final_speed_mps,
         )
     }
