@@ -8,7 +8,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CoeffsParams {
-    /// Angles of attack, deg, each in [-90, 90], increasing. Default [0, 5, 10, 20, 30].
+    /// Angles of attack, deg, each in [-90, 90], increasing. Default [0, 10, 20, 30, 45, 60,
+    /// 90]: the flight table's range (a tumbling or swinging system meets large angles; the
+    /// flight model mirrors negative angles and extends beyond 90 deg).
     pub alpha_deg: Vec<f64>,
     /// Speed of the system relative to the air, m/s. Default 30: the coefficients of a
     /// bluff canopy hardly depend on the Reynolds number, and the acoustic time-step limit
@@ -73,7 +75,7 @@ pub struct CoeffsParams {
 impl Default for CoeffsParams {
     fn default() -> Self {
         Self {
-            alpha_deg: vec![0.0, 5.0, 10.0, 20.0, 30.0],
+            alpha_deg: vec![0.0, 10.0, 20.0, 30.0, 45.0, 60.0, 90.0],
             speed_mps: 30.0,
             altitude_m: 950.0,
             t_end_s: 1.5,
