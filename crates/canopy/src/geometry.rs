@@ -40,7 +40,13 @@
 //! cylinder); the lines run straight from the skirt to O with length `L`. The hoop
 //! circumference shrinks, so between two seams each gore bulges outward as a circular arc of its
 //! constructed width (the mesh does this; the mass properties below neglect the bulge and put
-//! the cloth on the seam surface of revolution).
+//! the cloth on the seam surface of revolution). The bulge is horizontal, at the seam's
+//! height, so along and across the gores the fabric is stretched against the flat pattern,
+//! by up to 15 % on the coarse test mesh and 19 % on the default mesh (near the disk edge;
+//! 11,760 of the default mesh's 45,720 triangle edges by more than 1 %): the design shape is a
+//! geometric start, not an equilibrium, and springs when released unloaded. `coeffs` starts
+//! from it relaxed under the dynamic pressure (`paradyn_sim::fsi::relaxed_shape`, docs/fsi.md);
+//! the folded cone of `inflate` is strain-free (no edge longer than in the pattern).
 
 use std::f64::consts::PI;
 

@@ -110,6 +110,12 @@ pub fn body_cd(
             cells_below: Some([side, side, below]),
         }),
         boundaries: Some(Boundaries::all(Boundary::FarField)),
+        // The study's `DISC_LOW_MACH=thornber` turns the low-Mach fix on (docs/fsi.md).
+        low_mach_fix: if std::env::var_os("DISC_LOW_MACH").is_some() {
+            paradyn_fluid::LowMachFix::Thornber
+        } else {
+            paradyn_fluid::LowMachFix::default()
+        },
         ..paradyn_fluid::Params::default()
     };
     let mut fl = Fluid::new(&fp, Ambient::still(RHO, 1e5), [0.0; 3]).unwrap();

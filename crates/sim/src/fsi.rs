@@ -186,12 +186,13 @@ pub struct Relaxation {
 /// The canopy's static shape under a uniform pressure jump `pressure_pa` (inside to
 /// outside), O held, from the inflated design shape: the structure alone with mass damping
 /// (60 / s) until its kinetic energy has fallen below 1e-8 of its peak (at least 0.3 s, at
-/// most 1.5 s; 0.83 s on the coarse mesh), without gravity. The lines' pull on O then
-/// balances the net pressure force to 1 % (tested).
+/// most 1.5 s; 0.83 s on the coarse mesh; the default mesh reaches the 1.5 s cap at 1.2e-5
+/// of its peak), without gravity. The lines' pull on O then balances the net pressure force
+/// to 1 % (tested on the coarse mesh).
 ///
 /// The design shape wraps the flat-pattern gores onto a sphere and bulges them between the
 /// seams at constant height, which keeps the seams' and the hoops' lengths but stretches the
-/// fabric across the gores by up to 15-20 % near the disk edge (measured on the default
+/// fabric across the gores by up to 19 % near the disk edge (measured on the default
 /// mesh): released as it is, it springs (nodes at 30-45 m/s within 2 ms, 5 kJ of kinetic
 /// energy on the coarse mesh with no load at all). The relaxed shape is the start of the
 /// flexible `coeffs` runs (docs/fsi.md).
