@@ -69,3 +69,21 @@ fn the_shipped_fsi_payload_table_parses() {
     let c0 = t.eval(0.0);
     assert!(c0.cx > 0.0 && c0.cy == 0.0 && c0.cm == 0.0);
 }
+
+/// The FSI-derived canopy table that ships (not the default) is a valid
+/// `flight.canopy_table`: C_m(0) = 0 and restoring at every angle it gives.
+#[test]
+fn the_shipped_fsi_canopy_table_parses_and_is_restoring() {
+    let name = "canopy-dgb-fsi.csv";
+    let text = std::fs::read_to_string(root().join("solver-configs").join(name)).unwrap();
+    let t = paradyn_flight::CanopyTable::parse_csv(&text, name).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("alpha"))
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 7, "0-90 deg");
+    assert_eq!((rows[0][0], rows[0][2]), (0.0, 0.0));
+    assert!(rows[1..].iter().all(|r| r[2] < 0.0), "restoring: {rows:?}");
+    assert!(t.eval(0.0).cd > 0.5);
+}
