@@ -39,8 +39,9 @@ pub struct CoeffsParams {
     /// 30 m/s, against a dynamic pressure of 500 Pa) meet a rigid canopy, and the fabric
     /// takes over an established flow with its inside pressurised, as coupled parachute
     /// studies start from a rigid canopy's flow field. The flexible canopy's averaging
-    /// starts at the later of this and `average_from_s`. Below `t_end_s`; not used by
-    /// `rigid` or `body` runs. Default 0.2 (6 m of travel, 1.2 canopy diameters).
+    /// starts at the later of this and `average_from_s`. Below `t_end_s` for the flexible
+    /// canopy; not used by `rigid` or `body` runs. Default 0.2 (6 m of travel, 1.2 canopy
+    /// diameters).
     pub release_s: f64,
     /// How the flexible canopy keeps its attitude once released: `"attitude"` (O held and
     /// the canopy's rigid rotation about O removed from the node velocities after every
@@ -136,7 +137,9 @@ impl CoeffsParams {
                 ),
             ));
         }
-        if !(self.release_s >= 0.0 && self.release_s < self.t_end_s) {
+        // The release applies to the flexible canopy only.
+        let flexible = self.body.is_none() && !self.rigid;
+        if !(self.release_s >= 0.0 && (!flexible || self.release_s < self.t_end_s)) {
             return Err(InputError::new(
                 "coeffs.release_s",
                 format!(
