@@ -122,29 +122,37 @@ fn inflation_from_the_folded_cone_opens_decelerates_and_is_thread_independent() 
     );
 }
 
-#[test]
-fn coefficients_are_mirror_symmetric_and_feed_the_flight_model() {
-    let d = tmp("coeffs");
-    let out = d.join("run");
-    let o = run(&[
+/// `paradyn coeffs` on the coarse case into `out` with `--set` overrides; must succeed.
+fn coarse_coeffs(out: &std::path::Path, sets: &[&str]) {
+    let mut args = vec![
         "coeffs",
         "--config",
         COARSE,
         "--quiet",
         "--out",
         out.to_str().unwrap(),
-        "--set",
-        "coeffs.alpha_deg=[-10,0,10]",
-        "--set",
-        "coeffs.t_end_s=0.3",
-        "--set",
-        "coeffs.average_from_s=0.2",
-        "--set",
-        "coeffs.window_s=0.1",
-        "--set",
-        "coeffs.rigid=true",
-    ]);
-    ok(&o);
+    ];
+    for s in sets {
+        args.push("--set");
+        args.push(s);
+    }
+    ok(&run(&args));
+}
+
+#[test]
+fn coefficients_are_mirror_symmetric_and_feed_the_flight_model() {
+    let d = tmp("coeffs");
+    let out = d.join("run");
+    coarse_coeffs(
+        &out,
+        &[
+            "coeffs.alpha_deg=[-10,0,10]",
+            "coeffs.t_end_s=0.3",
+            "coeffs.average_from_s=0.2",
+            "coeffs.window_s=0.1",
+            "coeffs.rigid=true",
+        ],
+    );
     let s = summary(&out);
     let v = |k: &str| -> Vec<f64> {
         s[k].as_array()
@@ -199,25 +207,13 @@ fn coefficients_are_mirror_symmetric_and_feed_the_flight_model() {
 /// projected area over its window and its C_D.
 fn flexible_at_20_deg(name: &str, extra: &[&str]) -> (f64, f64) {
     let out = tmp(name).join("run");
-    let mut args = vec![
-        "coeffs",
-        "--config",
-        COARSE,
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-        "--set",
+    let mut sets = vec![
         "coeffs.alpha_deg=[20]",
-        "--set",
         "coeffs.t_end_s=0.7",
-        "--set",
         "coeffs.window_s=0.2",
     ];
-    for e in extra {
-        args.push("--set");
-        args.push(e);
-    }
-    ok(&run(&args));
+    sets.extend_from_slice(extra);
+    coarse_coeffs(&out, &sets);
     let text = std::fs::read_to_string(out.join("coefficients.csv")).unwrap();
     let mut lines = text.lines().filter(|l| !l.starts_with('#'));
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
