@@ -110,7 +110,7 @@ pub fn body_cd(
             cells_below: Some([side, side, below]),
         }),
         boundaries: Some(Boundaries::all(Boundary::FarField)),
-        // The study's `DISC_LOW_MACH=thornber` turns the low-Mach fix on (docs/fsi.md).
+        // The study's `DISC_LOW_MACH` (any value) turns the low-Mach fix on (docs/fsi.md).
         low_mach_fix: if std::env::var_os("DISC_LOW_MACH").is_some() {
             paradyn_fluid::LowMachFix::Thornber
         } else {

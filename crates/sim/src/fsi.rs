@@ -112,6 +112,9 @@ pub struct FsiSystem {
     started: bool,
     /// The held nodes (they move with O).
     held: Vec<u32>,
+    /// The membrane nodes (those with triangles), ascending: the canopy of
+    /// [`FsiSystem::parachute_rate_w`].
+    membrane_nodes: Vec<u32>,
     /// Remove the canopy's rigid rotation about O from the node velocities after every
     /// coupled step (`coeffs.hold = "attitude"`): the best-fit rotation of
     /// [`FsiSystem::parachute_rate_w`], so the fabric deforms freely and the canopy keeps its
@@ -214,22 +217,20 @@ pub fn relaxed_shape(
         attachment: Some(([0.0; 3], [0.0; 3])),
     };
     let axis = [0.0, 0.0, 1.0];
-    let strain = |st: &State| {
+    // Largest engineering strain of a membrane edge of `sh` against the pattern.
+    let strain = |sh: &Shape| {
         let m = &mesh.mesh;
         let mut worst: f64 = 0.0;
         for t in &m.triangles {
             for e in 0..3 {
-                let (a, b) = (t[e] as usize, t[(e + 1) % 3] as usize);
-                let l0 = m.nodes.dist(a as u32, b as u32);
-                let (p, q) = (st.pos(a), st.pos(b));
-                let l1 =
-                    ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
-                worst = worst.max((l1 - l0) / l0);
+                let (a, b) = (t[e], t[(e + 1) % 3]);
+                let l0 = m.nodes.dist(a, b);
+                worst = worst.max((sh.dist(a, b) - l0) / l0);
             }
         }
         worst
     };
-    let (a0, e0) = (s.projected_area(&st, axis), strain(&st));
+    let (a0, e0) = (s.projected_area(&st, axis), strain(&mesh.inflated));
     s.start(&mut st, &loads, &input, &mut ws);
     let (mut t, mut peak, mut ke, mut pull) = (0.0, 0.0f64, 0.0, 0.0);
     while t < 1.5 {
@@ -258,7 +259,7 @@ pub fn relaxed_shape(
         kinetic_energy_ratio: if peak > 0.0 { ke / peak } else { 0.0 },
         pull_n: pull,
         projected_area_m2: [a0, s.projected_area(&st, axis)],
-        max_edge_strain: [e0, strain(&st)],
+        max_edge_strain: [e0, strain(&shape)],
     };
     Ok((shape, rel))
 }
@@ -443,6 +444,13 @@ impl FsiSystem {
         let pt = &inputs.payload_table;
         let d = inputs.payload.diameter_m;
         let cx0 = pt.eval(0.0).cx;
+        let mut on = vec![false; n];
+        for t in &mesh.mesh.triangles {
+            for &v in t {
+                on[v as usize] = true;
+            }
+        }
+        let membrane_nodes = (0..n as u32).filter(|&i| on[i as usize]).collect();
         Ok(Self {
             mesh,
             structure,
@@ -464,6 +472,7 @@ impl FsiSystem {
             payload_body: None,
             started: false,
             held: fixed_nodes.to_vec(),
+            membrane_nodes,
             hold_attitude: false,
         })
     }
@@ -623,16 +632,11 @@ impl FsiSystem {
                 self.o_m[1] + w[1] * dt,
                 self.o_m[2] + w[2] * dt,
             );
-            let om = {
-                let saved = self.o_m;
-                self.o_m = o_new.into();
-                let om = self.parachute_rate_w();
-                self.o_m = saved;
-                om
-            };
+            let om = self.rigid_rate_about(o_new);
+            let masses = self.structure.masses();
             let st = &mut self.state;
             for k in 0..st.len() {
-                if self.structure.masses()[k] <= 0.0 {
+                if masses[k] <= 0.0 {
                     continue;
                 }
                 let r = Vec3::new(st.x[k], st.y[k], st.z[k]) - o_new;
@@ -687,19 +691,18 @@ impl FsiSystem {
     /// fits the membrane nodes' velocities relative to O, mass-weighted (least squares:
     /// `I w = sum m r x (v - v_O)` with `I = sum m (|r|^2 1 - r r^T)`).
     pub fn parachute_rate_w(&self) -> Vec3 {
+        self.rigid_rate_about(Vec3::from(self.o_m))
+    }
+
+    /// [`FsiSystem::parachute_rate_w`] about the point `o` (world) moving with O.
+    fn rigid_rate_about(&self, o: Vec3) -> Vec3 {
         let st = &self.state;
         let masses = self.structure.masses();
-        let o = Vec3::from(self.o_m);
         let vo = Vec3::from(self.v_o_mps);
-        let mut on = vec![false; st.len()];
-        for t in &self.mesh.mesh.triangles {
-            for &v in t {
-                on[v as usize] = true;
-            }
-        }
         let mut i = paradyn_core::Mat3::zeros();
         let mut l = Vec3::zeros();
-        for (k, _) in on.iter().enumerate().filter(|(_, &b)| b) {
+        for &k in &self.membrane_nodes {
+            let k = k as usize;
             let r = Vec3::from(st.pos(k)) - o;
             let v = Vec3::new(st.vx[k], st.vy[k], st.vz[k]) - vo;
             let m = masses[k];

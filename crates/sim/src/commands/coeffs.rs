@@ -361,17 +361,18 @@ pub fn run_angle(
                 held,
                 &paradyn_core::frames::world_from_descent(),
             )?;
-            let keep = if vent_hold { mesh.vent.clone() } else { Vec::new() };
-            let release = (!cp.rigid).then_some((cp.release_s, keep));
-            if cp.release_s == 0.0 {
-                sys.hold_attitude = !cp.rigid && !vent_hold;
-            }
+            let release = (!cp.rigid && cp.release_s > 0.0).then(|| {
+                let keep = if vent_hold { mesh.vent.clone() } else { Vec::new() };
+                (cp.release_s, keep)
+            });
+            // Released from the start: the attitude hold applies at once.
+            sys.hold_attitude = !cp.rigid && !vent_hold && release.is_none();
             (
                 (cfg.canopy.nominal_area_m2(), cfg.canopy.dc()),
                 Tunnel::Canopy {
                     sys: Box::new(sys),
                     alpha_deg,
-                    release: release.filter(|r| r.0 > 0.0),
+                    release,
                     hold_attitude: !vent_hold,
                 },
             )
