@@ -36,9 +36,12 @@ fn paper_dgb_toml_is_the_builtin_default() {
 fn shipped_tables_are_the_builtin_tables() {
     let canopy = std::fs::read_to_string(root().join("solver-configs/canopy-dgb.csv")).unwrap();
     let payload = std::fs::read_to_string(root().join("solver-configs/payload.csv")).unwrap();
+    let fsi = std::fs::read_to_string(root().join("solver-configs/canopy-dgb-fsi.csv")).unwrap();
     let c = paradyn_flight::CanopyTable::parse_csv(&canopy, "canopy-dgb.csv").unwrap();
+    let f = paradyn_flight::CanopyTable::parse_csv(&fsi, "canopy-dgb-fsi.csv").unwrap();
     let p = paradyn_flight::PayloadTable::parse_csv(&payload, "payload.csv").unwrap();
-    assert!(c == paradyn_flight::CanopyTable::paper_default());
+    assert!(c == paradyn_flight::CanopyTable::synthetic());
+    assert!(f == paradyn_flight::CanopyTable::paper_default());
     assert!(p == paradyn_flight::PayloadTable::paper_default());
 }
 

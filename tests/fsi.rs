@@ -178,20 +178,37 @@ fn coefficients_are_mirror_symmetric_and_feed_the_flight_model() {
     // Restoring: C_m < 0 for alpha > 0.
     assert!(cm[2] < 0.0 && s["statically_stable"] == true);
     // The table it writes is a valid `flight.canopy_table`: angles 0 and 10 only, the -10 deg
-    // run mirrored into 10 deg, C_m(0) = 0 exactly.
+    // run mirrored into 10 deg, the odd columns 0 at 0 deg exactly; the flight model reads
+    // from it the measured C_D, minus the tunnel's C_L (its lift axis is the other way) and
+    // the measured moment about O.
     let table = out.join("canopy-coefficients.csv");
     let text = std::fs::read_to_string(&table).unwrap();
     let rows: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).collect();
     assert_eq!(rows.len(), 3, "{text}");
+    assert_eq!(rows[0], "alpha_deg,cd,cl,cm_cp");
     assert!(
-        rows[1].starts_with("0.0,") && rows[1].ends_with(",0.0"),
+        rows[1].starts_with("0.0,") && rows[1].ends_with(",0.0,0.0"),
         "{text}"
     );
-    let r10: Vec<f64> = rows[2].split(',').map(|x| x.parse().unwrap()).collect();
-    assert_eq!(r10[0], 10.0);
+    let cl = v("cl");
+    let parsed = paradyn_flight::CanopyTable::parse_csv(&text, "coeffs table").unwrap();
+    let (_, payload, flight, mut body) = paradyn_flight::default_inputs();
+    body.cp_distance_m = s["canopy_cp_distance_m"].as_f64().unwrap();
+    let a10 = 10f64.to_radians();
+    let e = parsed.eval(a10);
+    let loads = paradyn_flight::TableLoads::new(
+        parsed,
+        paradyn_flight::PayloadTable::paper_default(),
+        &body,
+        &payload,
+        &flight,
+    );
+    assert!((e.cd - 0.5 * (cd[0] + cd[2])).abs() < 1e-12, "{text}");
+    assert!((e.cl + 0.5 * (cl[2] - cl[0])).abs() < 1e-12, "{text}");
+    let cm_o = loads.canopy_cm_about_o(a10);
     assert!(
-        (r10[1] - 0.5 * (cd[0] + cd[2])).abs() < 1e-12
-            && (r10[2] - 0.5 * (cm[2] - cm[0])).abs() < 1e-12
+        (cm_o - 0.5 * (cm[2] - cm[0])).abs() < 1e-12,
+        "{cm_o} {cm:?}"
     );
     assert_eq!(s["settled"].as_array().unwrap().len(), 3);
     let drop = d.join("drop");

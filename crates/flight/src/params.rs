@@ -395,8 +395,9 @@ pub struct FlightParams {
     /// `initial`, line stretch at `deployment.line_stretch_speed_mps`).
     pub release: Option<ReleaseParams>,
     /// Canopy coefficient table: a CSV path (resolved and read by the caller) or a built-in
-    /// table name. Default
-    /// `builtin:canopy-dgb` (the same table as `solver-configs/canopy-dgb.csv`).
+    /// table name. Default `builtin:canopy-dgb-fsi` (the FSI-derived table,
+    /// `solver-configs/canopy-dgb-fsi.csv`); `builtin:canopy-dgb` is the synthetic one
+    /// (`solver-configs/canopy-dgb.csv`).
     pub canopy_table: String,
     /// Payload coefficient table (path or built-in name). Default `builtin:payload`.
     pub payload_table: String,
@@ -436,7 +437,7 @@ impl Default for FlightParams {
             fidelity: Fidelity::Table,
             initial: InitialParams::default(),
             release: None,
-            canopy_table: "builtin:canopy-dgb".into(),
+            canopy_table: "builtin:canopy-dgb-fsi".into(),
             payload_table: "builtin:payload".into(),
             integrator: IntegratorParams::default(),
             deployment: DeploymentParams::default(),

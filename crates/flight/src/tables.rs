@@ -423,10 +423,35 @@ impl CanopyTable {
         })
     }
 
-    /// The built-in synthetic DGB table (`solver-configs/canopy-dgb.csv`).
+    /// The default canopy table: the FSI-derived one
+    /// ([`CanopyTable::fsi`], `builtin:canopy-dgb-fsi`).
     pub fn paper_default() -> Self {
-        Self::parse_csv(DEFAULT_CANOPY_CSV, "solver-configs/canopy-dgb.csv")
-            .expect("the built-in canopy table parses")
+        Self::fsi()
+    }
+
+    /// The default DGB's coefficients from the flexible FSI wind tunnel (`paradyn coeffs` on
+    /// the built-in case; `solver-configs/canopy-dgb-fsi.csv`, `builtin:canopy-dgb-fsi`):
+    /// measured to 60 deg, extended beyond by the large-angle law of the module docs.
+    pub fn fsi() -> Self {
+        Self::parse_csv(FSI_CANOPY_CSV, "solver-configs/canopy-dgb-fsi.csv")
+            .expect("the built-in FSI canopy table parses")
+    }
+
+    /// The synthetic DGB table (`solver-configs/canopy-dgb.csv`, `builtin:canopy-dgb`):
+    /// assumed values shaped after the paper's Fig. 11, the default before the FSI table.
+    pub fn synthetic() -> Self {
+        Self::parse_csv(SYNTHETIC_CANOPY_CSV, "solver-configs/canopy-dgb.csv")
+            .expect("the built-in synthetic canopy table parses")
+    }
+
+    /// A built-in table by name (`canopy-dgb-fsi` or `canopy-dgb`, the part of a
+    /// `builtin:NAME` reference after the prefix); `None` for another name.
+    pub fn builtin(name: &str) -> Option<Self> {
+        match name {
+            "canopy-dgb-fsi" => Some(Self::fsi()),
+            "canopy-dgb" => Some(Self::synthetic()),
+            _ => None,
+        }
     }
 
     /// Constant C_D, no lift and no couple: a drag body with its force at the centre of
@@ -533,7 +558,12 @@ impl PayloadTable {
     }
 }
 
-/// Text of `solver-configs/canopy-dgb.csv`, compiled in so the crate runs standalone.
-pub const DEFAULT_CANOPY_CSV: &str = include_str!("../../../solver-configs/canopy-dgb.csv");
+/// Text of `solver-configs/canopy-dgb-fsi.csv` (the default canopy table), compiled in so
+/// the crate runs standalone.
+pub const FSI_CANOPY_CSV: &str = include_str!("../../../solver-configs/canopy-dgb-fsi.csv");
+/// Text of `solver-configs/canopy-dgb.csv` (the synthetic canopy table).
+pub const SYNTHETIC_CANOPY_CSV: &str = include_str!("../../../solver-configs/canopy-dgb.csv");
+/// Names of the built-in canopy tables ([`CanopyTable::builtin`]), the default first.
+pub const CANOPY_BUILTINS: [&str; 2] = ["canopy-dgb-fsi", "canopy-dgb"];
 /// Text of `solver-configs/payload.csv`, compiled in so the crate runs standalone.
 pub const DEFAULT_PAYLOAD_CSV: &str = include_str!("../../../solver-configs/payload.csv");

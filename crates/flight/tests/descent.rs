@@ -92,8 +92,10 @@ fn pendulum_mode_of_the_nonlinear_run_matches_the_linearisation() {
         ..Default::default()
     };
     let body = ParachuteBody::paper_default();
+    // The synthetic table: its pendulum mode oscillates (the default FSI table's does not,
+    // docs/flight-dynamics.md), which is what this check measures.
     let loads = TableLoads::new(
-        CanopyTable::paper_default(),
+        CanopyTable::synthetic(),
         PayloadTable::paper_default(),
         &body,
         &payload,

@@ -336,6 +336,27 @@ fn tables_that_need_care_are_reported() {
     assert!(w
         .iter()
         .any(|m| m.contains("couple about the centre of pressure")));
+    let synthetic = TableLoads::new(
+        CanopyTable::synthetic(),
+        PayloadTable::paper_default(),
+        &body,
+        &payload,
+        &flight,
+    );
+    assert!(
+        synthetic.warnings().is_empty(),
+        "{:?}",
+        synthetic.warnings()
+    );
+    // The default (FSI) table stops at 60 deg, where the folded canopy's couple about the
+    // design shape's centre of pressure is 0.52 of its drag's moment: both documented
+    // (solver-configs/canopy-dgb-fsi.csv), both reported.
     let (default, ..) = default_parts();
-    assert!(default.warnings().is_empty(), "{:?}", default.warnings());
+    let w = default.warnings();
+    assert_eq!(w.len(), 2, "{w:?}");
+    assert!(
+        w[0].contains("flight.canopy_table stops at 60 deg"),
+        "{w:?}"
+    );
+    assert!(w[1].contains("at 60 deg the couple"), "{w:?}");
 }

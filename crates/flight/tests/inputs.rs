@@ -2,12 +2,14 @@
 //! `source:line`), params validation naming the dotted key, serde strictness.
 
 use paradyn_flight::params::IntegratorMethod;
-use paradyn_flight::tables::{CanopyMoment, DEFAULT_CANOPY_CSV, DEFAULT_PAYLOAD_CSV};
+use paradyn_flight::tables::{
+    CanopyMoment, DEFAULT_PAYLOAD_CSV, FSI_CANOPY_CSV, SYNTHETIC_CANOPY_CSV,
+};
 use paradyn_flight::{CanopyTable, FlightParams, ParachuteBody, PayloadParams, PayloadTable};
 
 #[test]
-fn default_tables_have_the_papers_shape() {
-    let c = CanopyTable::paper_default();
+fn synthetic_tables_have_the_papers_shape() {
+    let c = CanopyTable::synthetic();
     let cd0 = c.eval(0.0).cd;
     assert!((cd0 - 0.62).abs() < 1e-12);
     let mut peak = (0.0, 0.0);
@@ -37,8 +39,56 @@ fn default_tables_have_the_papers_shape() {
     let e = p.eval(10f64.to_radians());
     assert!((e.cx - 0.54).abs() < 1e-12 && (e.cy - 0.30).abs() < 1e-12);
     assert!((e.cm + 0.20).abs() < 1e-12);
-    assert!(DEFAULT_CANOPY_CSV.contains("alpha_deg,cd,cl,cm_cp"));
+    assert!(SYNTHETIC_CANOPY_CSV.contains("alpha_deg,cd,cl,cm_cp"));
     assert!(DEFAULT_PAYLOAD_CSV.contains("alpha_deg,cx,cy,cm"));
+}
+
+/// The default canopy table is the FSI wind tunnel's: C_D(0) in the band for the
+/// flexible DGB (0.55-0.68; paper 0.62), the moment about O zero at 0 and restoring at every
+/// measured angle, the force nearly axial (a negative lift: the canopy's force leans towards
+/// its axis) and nearly through the design shape's centre of pressure up to 45 deg (a
+/// couple under a tenth of the drag's moment about O; the folded canopy at 60 deg has half),
+/// odd and even as the symmetric extension makes
+/// them, measured to 60 deg and extended beyond by the large-angle law.
+#[test]
+fn the_default_canopy_table_is_the_fsi_one() {
+    let c = CanopyTable::paper_default();
+    assert!(c == CanopyTable::fsi());
+    assert!(c == CanopyTable::builtin("canopy-dgb-fsi").unwrap());
+    assert!(CanopyTable::builtin("canopy-dgb").unwrap() == CanopyTable::synthetic());
+    assert!(CanopyTable::builtin("canopy").is_none());
+    assert!(FSI_CANOPY_CSV.contains("alpha_deg,cd,cl,cm_cp"));
+    assert_eq!(c.moment(), CanopyMoment::CentreOfPressure);
+    let (loads, ..) = paradyn_flight::default_inputs();
+    let cd0 = c.eval(0.0).cd;
+    assert!((0.55..=0.68).contains(&cd0), "C_D(0) = {cd0}");
+    assert_eq!((c.eval(0.0).cl, c.eval(0.0).cm), (0.0, 0.0));
+    assert_eq!(loads.canopy_cm_about_o(0.0), 0.0);
+    let lever = ParachuteBody::paper_default().cp_distance_m / 7.5;
+    for k in 1..=60 {
+        let a = (k as f64).to_radians();
+        let (e, m) = (c.eval(a), c.eval(-a));
+        let cm_o = loads.canopy_cm_about_o(a);
+        assert!(cm_o < 0.0, "restoring at {k} deg: {cm_o}");
+        assert!(e.cl < 0.0, "lift at {k} deg: {}", e.cl);
+        let drag_moment = lever * e.cd * a.sin();
+        if k <= 45 {
+            assert!(
+                e.cm.abs() < 0.1 * drag_moment,
+                "couple at {k} deg: {}",
+                e.cm
+            );
+        }
+        // Symmetric to round-off (the interpolation's weights are formed from alpha).
+        assert!(
+            (m.cd - e.cd).abs() < 1e-15
+                && (m.cl + e.cl).abs() < 1e-15
+                && (m.cm + e.cm).abs() < 1e-15
+                && (loads.canopy_cm_about_o(-a) + cm_o).abs() < 1e-15,
+            "symmetric at {k} deg"
+        );
+    }
+    assert_eq!(c.table().extended_from_deg(), Some(60.0));
 }
 
 #[test]

@@ -36,7 +36,9 @@ fn fast_preset_lands_within_half_a_metre_of_the_tight_answer() {
     );
     assert!(a[0].hypot(a[1]) > 500.0, "the case has a large drift");
     assert!(d < 0.5, "{d} m");
-    assert!(fast.rhs_evaluations * 4 < tight.rhs_evaluations);
+    // 26,738 against 8,284 on the default (FSI) canopy table (2026-12-24): a third of the
+    // work; the synthetic table's livelier swing made the tight run take over 4 times more.
+    assert!(fast.rhs_evaluations * 3 < tight.rhs_evaluations);
     let dt = (tight.landing_time_s.unwrap() - fast.landing_time_s.unwrap()).abs();
     assert!(dt < 0.1, "{dt} s");
 }

@@ -24,17 +24,23 @@ pub fn read_flight_inputs(loaded: &Loaded<Config>) -> Result<FlightInputs, Input
     let c = &loaded.config;
     let canopy_table = match builtin_or_file(loaded, "flight.canopy_table", &c.flight.canopy_table)?
     {
-        Source::Builtin(name) if name == "canopy-dgb" => CanopyTable::paper_default(),
-        Source::Builtin(name) => {
-            return Err(unknown_builtin("flight.canopy_table", &name, "canopy-dgb"))
-        }
+        Source::Builtin(name) => match CanopyTable::builtin(&name) {
+            Some(t) => t,
+            None => {
+                return Err(unknown_builtin(
+                    "flight.canopy_table",
+                    &name,
+                    &paradyn_flight::tables::CANOPY_BUILTINS,
+                ))
+            }
+        },
         Source::File(path, text) => CanopyTable::parse_csv(&text, &path.display().to_string())?,
     };
     let payload_table =
         match builtin_or_file(loaded, "flight.payload_table", &c.flight.payload_table)? {
             Source::Builtin(name) if name == "payload" => PayloadTable::paper_default(),
             Source::Builtin(name) => {
-                return Err(unknown_builtin("flight.payload_table", &name, "payload"))
+                return Err(unknown_builtin("flight.payload_table", &name, &["payload"]))
             }
             Source::File(path, text) => {
                 PayloadTable::parse_csv(&text, &path.display().to_string())?
@@ -43,9 +49,7 @@ pub fn read_flight_inputs(loaded: &Loaded<Config>) -> Result<FlightInputs, Input
     let wind_profile = match &c.wind.profile_table {
         None => None,
         Some(p) => match builtin_or_file(loaded, "wind.profile_table", p)? {
-            Source::Builtin(name) => {
-                return Err(unknown_builtin("wind.profile_table", &name, "(none)"))
-            }
+            Source::Builtin(name) => return Err(unknown_builtin("wind.profile_table", &name, &[])),
             Source::File(path, text) => Some(paradyn_flight::parse_wind_profile_csv(
                 &text,
                 &path.display().to_string(),
@@ -101,7 +105,7 @@ pub fn read_flight_inputs(loaded: &Loaded<Config>) -> Result<FlightInputs, Input
 /// Read and parse the sounding named by `wind.sounding`.
 fn read_sounding(loaded: &Loaded<Config>, p: &str) -> Result<paradyn_flight::Sounding, InputError> {
     match builtin_or_file(loaded, "wind.sounding", p)? {
-        Source::Builtin(name) => Err(unknown_builtin("wind.sounding", &name, "(none)")),
+        Source::Builtin(name) => Err(unknown_builtin("wind.sounding", &name, &[])),
         Source::File(path, text) => paradyn_flight::Sounding::parse(
             &text,
             &path.display().to_string(),
@@ -155,10 +159,16 @@ fn builtin_or_file(loaded: &Loaded<Config>, key: &str, value: &str) -> Result<So
     Ok(Source::File(path, text))
 }
 
-fn unknown_builtin(key: &str, name: &str, known: &str) -> InputError {
+fn unknown_builtin(key: &str, name: &str, known: &[&str]) -> InputError {
+    let known = if known.is_empty() {
+        "none for this key".to_string()
+    } else {
+        let names: Vec<String> = known.iter().map(|k| format!("`{BUILTIN}{k}`")).collect();
+        format!("known: {}", names.join(", "))
+    };
     InputError::new(
         key,
-        format!("unknown built-in table `{BUILTIN}{name}` (known: `{BUILTIN}{known}`)"),
+        format!("unknown built-in table `{BUILTIN}{name}` ({known})"),
     )
 }
 

@@ -15,9 +15,11 @@
 //! f_1 = F_py + F_by + (a33 - a11) V omega_p
 //! f_2 = M_pO + m_c g l_p theta_p - (a33 - a11) V l_a omega_p  [- (a33 - a11) V u_t, Munk]
 //! f_3 = M_bO - m_b g l_b theta_b
-//! F_py = -(q S0 C_D0 / V) (U - l_a omega_p)   (at the centre of pressure, l_a from O)
-//! M_pO = -q S0 C_D0 l_a alpha_p + q S0 Dc [C_ma,cp alpha_p + C_mq,p (Dc / 2V) omega_p],
-//! alpha_p = theta_p - (U - l_a omega_p) / V  (C_ma,cp the couple's slope; lift neglected)
+//! F_py = -(q S0 C_D0 / V) (U - l_a omega_p) + q S0 C_La alpha_p   (at the centre of
+//!        pressure, l_a from O; C_La the lift's slope, which the paper's model neglects)
+//! M_pO = -q S0 (C_D0 + C_La) l_a alpha_p + q S0 Dc [C_ma,cp alpha_O + C_mq,p (Dc / 2V) omega_p],
+//! alpha_p = theta_p - (U - l_a omega_p) / V,  alpha_O = theta_p - U / V
+//! (C_ma,cp the couple's slope, read at the joint's airspeed as the 9DOF model reads it)
 //! beta_b = theta_b - (U + l_b omega_b) / V
 //! F_by = q S_b [-C_x0 theta_b + C_ya beta_b]
 //! M_bO = q S_b d [C_ma,b beta_b + C_mq,b (d / 2V) omega_b] + l_b q S_b C_ya beta_b
@@ -94,7 +96,10 @@ pub struct FiveDofCoefficients {
     pub cd0: f64,
     /// Canopy dC_D/dalpha at trim (enters only at second order about a vertical trim), 1/rad.
     pub cd_alpha: f64,
-    /// Canopy dC_m/dalpha at trim, 1/rad.
+    /// Canopy dC_L/dalpha at trim (the lift along the axis' part normal to the airspeed,
+    /// acting at the centre of pressure), 1/rad.
+    pub cl_alpha: f64,
+    /// Canopy dC_m/dalpha at trim (the couple about the centre of pressure), 1/rad.
     pub cm_alpha_p: f64,
     /// Canopy C_mq.
     pub cmq_p: f64,
@@ -150,8 +155,9 @@ impl FiveDofCoefficients {
             d: loads.d,
             cd0: loads.canopy.eval(ap).cd,
             cd_alpha: canopy_slope(&loads.canopy, CanopyTable::CD, ap),
+            cl_alpha: canopy_slope(&loads.canopy, CanopyTable::CL, ap),
             // The couple about the centre of pressure (a legacy table's C_m about O less the
-            // drag's lever arm); the 5DOF model neglects canopy lift.
+            // drag's lever arm).
             cm_alpha_p: canopy_slope(&loads.canopy, CanopyTable::CM, ap)
                 + match loads.canopy.moment() {
                     paradyn_flight::tables::CanopyMoment::CentreOfPressure => 0.0,
@@ -225,10 +231,19 @@ impl FiveDofModel {
         r1[VY] += kp * c.l_a;
         r1[WP] += -kp * c.l_a * c.l_a;
         r1[TP] += -kp * v * c.l_a;
-        // The couple about the centre of pressure, alpha_p = theta_p - (v_y - l_a omega_p)/V.
+        // The lift at the centre of pressure, q S0 C_La alpha_p along +y (towards the wind
+        // axis), and its moment about O, -l_a times it.
+        let kl = q * c.s0 * c.cl_alpha;
+        for (row, k) in [(&mut r0, kl), (&mut r1, -kl * c.l_a)] {
+            row[TP] += k;
+            row[VY] += -k / v;
+            row[WP] += k * c.l_a / v;
+        }
+        // The couple about the centre of pressure, read at the joint's airspeed as the 9DOF
+        // model reads it (the canopy's rotation does not change it): alpha_O = theta_p -
+        // v_y / V.
         r1[TP] += mp * c.cm_alpha_p;
         r1[VY] += -mp * c.cm_alpha_p / v;
-        r1[WP] += mp * c.cm_alpha_p * c.l_a / v;
         r1[WP] += mp * c.cmq_p * c.dc / (2.0 * v);
         r1[TP] += c.m_c * c.g * c.l_p;
         r1[WP] += -da * v * c.l_a;

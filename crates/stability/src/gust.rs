@@ -475,7 +475,10 @@ struct NonlinearRun {
 /// What the nonlinear response did. Where the bodies end up: in a steady wind a stable system
 /// returns to its trim attitudes (it drifts with the air); one that diverged statically
 /// settles elsewhere, `departed` when the mean tilt change over the last 2 s exceeds 1 deg and
-/// a quarter of the peak change.
+/// a quarter of the peak change and it did not come back within half of that in the last
+/// third of the run (a swing still ringing at the end of a short run did). A response with too few extrema for the envelope fit (an
+/// overdamped return, as the default FSI canopy's strong restoring moment gives) has
+/// `decayed` when its mean tilt change over the last 2 s is below 1 % of the peak's.
 fn gust_status(
     diverged: bool,
     decay_fit: Option<&DecayFit>,
@@ -485,11 +488,70 @@ fn gust_status(
     let peak_dev = dev.iter().fold(0.0f64, |m, d| m.max(*d));
     let tail = ((2.0 / sample_dt_s).round() as usize).clamp(1, dev.len().max(1));
     let end_dev = dev.iter().rev().take(tail).sum::<f64>() / tail.min(dev.len()).max(1) as f64;
+    // A static departure stays away from the trim; a swing still ringing at the end of a
+    // short run came back towards it within the last third of the run.
+    let last_third = dev.len().div_ceil(3).max(1);
+    let recent_min = dev
+        .iter()
+        .rev()
+        .take(last_third)
+        .fold(f64::INFINITY, |m, d| m.min(*d));
+    let stays_away = recent_min > 0.5 * end_dev;
     match (diverged, decay_fit) {
         (true, _) => GustStatus::Diverged,
-        _ if end_dev > 1.0 && end_dev > 0.25 * peak_dev => GustStatus::Departed,
+        _ if end_dev > 1.0 && end_dev > 0.25 * peak_dev && stays_away => GustStatus::Departed,
         (false, Some(f)) if f.a_per_s > 0.0 => GustStatus::Decayed,
+        (false, None) if peak_dev > 0.0 && end_dev < 0.01 * peak_dev => GustStatus::Decayed,
         _ => GustStatus::Grew,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An overdamped return (no extrema to fit) is `decayed`; a response that holds half its
+    /// peak without a fit is `grew` below the departure threshold and `departed` above it; a
+    /// fitted envelope decides by its sign.
+    #[test]
+    fn an_overdamped_return_has_decayed() {
+        let dt = 0.02;
+        let t: Vec<f64> = (0..2000).map(|k| k as f64 * dt).collect();
+        let over: Vec<f64> = t.iter().map(|t| 10.0 * t * (-t).exp()).collect();
+        assert!(fit_decay(&t, &over, 2.0).is_none());
+        assert_eq!(gust_status(false, None, &over, dt), GustStatus::Decayed);
+        let held: Vec<f64> = t.iter().map(|t| 0.8 * (1.0 - (-t).exp())).collect();
+        assert_eq!(gust_status(false, None, &held, dt), GustStatus::Grew);
+        let far: Vec<f64> = held.iter().map(|v| 5.0 * v).collect();
+        assert_eq!(gust_status(false, None, &far, dt), GustStatus::Departed);
+        let ring: Vec<f64> = t
+            .iter()
+            .map(|t| (-0.3 * t).exp() * (3.0 * t).sin())
+            .collect();
+        let fit = fit_decay(&t, &ring, 1.0).unwrap();
+        assert!((fit.a_per_s - 0.3).abs() < 0.01, "{}", fit.a_per_s);
+        let dev: Vec<f64> = ring.iter().map(|v| v.abs()).collect();
+        assert_eq!(
+            gust_status(false, Some(&fit), &dev, dt),
+            GustStatus::Decayed
+        );
+        assert_eq!(
+            gust_status(true, Some(&fit), &dev, dt),
+            GustStatus::Diverged
+        );
+        // A slow swing cut short at one of its peaks (over the last 2 s a mean of 40 % of its
+        // largest, past the departure threshold) is still decaying, not departed.
+        let t15: Vec<f64> = (0..770).map(|k| k as f64 * dt).collect();
+        let slow: Vec<f64> = t15
+            .iter()
+            .map(|t| 10.0 * (-0.05 * t).exp() * (0.92 * t).sin())
+            .collect();
+        let fit = fit_decay(&t15, &slow, 1.0).unwrap();
+        let dev: Vec<f64> = slow.iter().map(|v| v.abs()).collect();
+        assert_eq!(
+            gust_status(false, Some(&fit), &dev, dt),
+            GustStatus::Decayed
+        );
     }
 }
 

@@ -48,7 +48,8 @@ pub struct Summary {
     pub trim_roll_rate_rad_s: f64,
     /// a_sys of eq. 30 as the paper means it: the decay rate of the payload pitch envelope
     /// after the largest gust, identified from the nonlinear response (matrix pencil over the
-    /// fit window: the decay of the oscillation that carries most of the response), 1/s
+    /// fit window: the decay of the oscillation that carries most of the response; from the
+    /// largest gust whose response has one dominant oscillation, `a_sys_gust_mps`), 1/s
     /// (negative: it grows). See docs/stability.md.
     pub a_sys_per_s: Option<f64>,
     /// Period of that oscillation, s.
@@ -383,13 +384,22 @@ pub fn analyse(
         .max_by(|a, b| a.amplitude_mps.total_cmp(&b.amplitude_mps));
     let dominant = dominant_mode(&small_gust, &la.nine_report.modes).map(|(_, m)| m);
     // a_sys: the oscillation that carries most of the largest gust's response, and the
-    // linear mode it corresponds to.
-    let env = largest.unwrap_or(&small_gust);
-    let a_sys_id = env
-        .identified_modes
+    // linear mode it corresponds to. A response the matrix pencil cannot resolve into one
+    // dominant oscillation (its largest amplitude under twice the next: a strongly nonlinear
+    // swing fitted by several near-equal components) does not define it; the next smaller
+    // gust is used then (`a_sys_gust_mps` says which).
+    let mut by_size: Vec<&GustResponse> = gust_responses.iter().collect();
+    by_size.sort_by(|a, b| b.amplitude_mps.total_cmp(&a.amplitude_mps));
+    let dominant_oscillation = |g: &GustResponse| {
+        let mut osc = g.identified_modes.iter().filter(|id| id.omega_rad_s > 1e-3);
+        let first = osc.next().copied()?;
+        let resolved = osc.all(|id| id.amplitude.abs() * 2.0 <= first.amplitude.abs());
+        resolved.then_some(first)
+    };
+    let (env, a_sys_id) = by_size
         .iter()
-        .find(|id| id.omega_rad_s > 1e-3)
-        .copied();
+        .find_map(|g| dominant_oscillation(g).map(|id| (*g, Some(id))))
+        .unwrap_or((largest.unwrap_or(&small_gust), None));
     let a_sys_lin = a_sys_id.and_then(|id| nearest_pitch_mode(&la.nine_report.modes, &id));
     let unstable_modes: Vec<UnstableMode> = la
         .nine_report
@@ -417,7 +427,11 @@ pub fn analyse(
         a_sys_mode: a_sys_lin.map(|m| m.kind.clone()),
         a_sys_mode_decay_per_s: a_sys_lin.map(|m| -m.sigma_per_s),
         a_sys_mode_period_s: a_sys_lin.and_then(|m| m.period_s),
-        envelope_fit_decay_per_s: env.decay_fit.as_ref().map(|f| f.a_per_s),
+        envelope_fit_decay_per_s: largest
+            .unwrap_or(&small_gust)
+            .decay_fit
+            .as_ref()
+            .map(|f| f.a_per_s),
         slowest_pitch_decay_per_s: slow9.map(|m| -m.sigma_per_s),
         slowest_pitch_period_s: slow9.and_then(|m| m.period_s),
         slowest_pitch_decay_5dof_per_s: slow5.map(|m| -m.sigma_per_s),

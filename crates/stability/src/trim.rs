@@ -88,10 +88,10 @@ pub fn canopy_slope(t: &CanopyTable, col: usize, alpha: f64) -> f64 {
     let h = TABLE_DIFF_STEP_RAD;
     let f = |a: f64| {
         let c = t.eval(a);
-        if col == CanopyTable::CD {
-            c.cd
-        } else {
-            c.cm
+        match col {
+            CanopyTable::CD => c.cd,
+            CanopyTable::CL => c.cl,
+            _ => c.cm,
         }
     };
     (f(alpha + h) - f(alpha - h)) / (2.0 * h)

@@ -97,9 +97,10 @@ fn a_sys_is_the_envelope_decay_of_the_pendulum_mode() {
     let (a, lin) = (s.a_sys_per_s.unwrap(), s.a_sys_mode_decay_per_s.unwrap());
     assert!((a / lin - 1.0).abs() < 0.05, "{a} vs {lin}");
     assert!((s.a_sys_period_s.unwrap() / s.a_sys_mode_period_s.unwrap() - 1.0).abs() < 0.02);
-    // It is not the slowest pitch mode (the payload's own swing), which the paper's a_sys is
-    // easily confused with.
-    assert!(a > 3.0 * s.slowest_pitch_decay_per_s.unwrap());
+    // It is not the slowest pitch mode (the payload's own swing, 0.9 s), which the paper's
+    // a_sys is easily confused with: its period is the pendulum's (6.9 s). (With the default
+    // FSI table the two decay at 0.11 and 0.085 /s; with the synthetic one at 0.23 and 0.06.)
+    assert!(s.a_sys_period_s.unwrap() > 3.0 * s.slowest_pitch_period_s.unwrap());
 }
 
 #[test]

@@ -22,8 +22,9 @@
 //! - `C_m = M_y / (q S0 Dc)` about the axis along which alpha grows (world y): the flight
 //!   table's convention, so a restoring canopy has `C_m < 0` for `alpha > 0`.
 //!
-//! Outputs: `canopy-coefficients.csv` (`alpha_deg,cd,cm`, readable as
-//! `flight.canopy_table`), `coefficients.csv` (per angle: means, standard deviations over the
+//! Outputs: `canopy-coefficients.csv` (`alpha_deg,cd,cl,cm_cp`, the measured force and the
+//! measured moment about O as the flight model reads them, [`flight_table_rows`]; readable
+//! as `flight.canopy_table`), `coefficients.csv` (per angle: means, standard deviations over the
 //! window, projected area), `history.csv` and `run.mcap` (`/fsi/state` for every run, times
 //! offset run after run), canopy snapshots at the end of each run, PNG plots of C_D and C_m.
 //!
@@ -88,6 +89,9 @@ pub struct CoeffsSummary {
     pub cy: Vec<f64>,
     /// The rigid body of a `coeffs.body` sweep (null for the canopy).
     pub body: Option<BodySummary>,
+    /// The canopy's centre of pressure from O (the flight model's `cp_distance_m`), m: the
+    /// point `canopy-coefficients.csv`'s couple is about (null for a `coeffs.body` sweep).
+    pub canopy_cp_distance_m: Option<f64>,
     /// Batch-means uncertainty of `cd`.
     pub cd_uncertainty: Vec<f64>,
     /// Batch-means uncertainty of `cm`.
@@ -626,14 +630,28 @@ pub fn mirror_rows<const N: usize>(
         .collect()
 }
 
-/// The rows `(alpha_deg, C_D, C_m)` of the flight table from a sweep: angles >= 0 in
-/// increasing order; where both `alpha` and `-alpha` were run they are averaged as a mirror
-/// pair (`C_D` even, `C_m` odd), a negative angle without its mirror is mirrored, and
-/// `C_m(0) = 0` by symmetry (the flight model needs an odd column to vanish at 0).
-pub fn flight_table_rows(results: &[AngleResult]) -> Vec<(f64, f64, f64)> {
-    mirror_rows(results, |r| [r.cd, r.cm], [false, true])
+/// The rows `[alpha_deg, C_D, C_L, C_m,cp]` of the flight table (`alpha_deg,cd,cl,cm_cp`)
+/// from a sweep: angles >= 0 in increasing order; where both `alpha` and `-alpha` were run
+/// they are averaged as a mirror pair (`C_D` even, `C_L` and `C_m` odd), a negative angle
+/// without its mirror is mirrored, and the odd columns are 0 at 0 deg by symmetry (the flight
+/// model needs that). The flight model's lift is along the part of its canopy axis (pointing
+/// along the travel, from the canopy towards O) normal to the airspeed, which is
+/// `-(cos alpha, 0, sin alpha)` here: its `C_L` is minus the tunnel's. The couple about the
+/// centre of pressure, `cp_over_dc` = l_cp / Dc from O along the axis, is what keeps the
+/// measured moment about O: `C_m,cp = C_m,O + (l_cp / Dc) (C_D sin alpha + C_L cos alpha)`
+/// (docs/flight-dynamics.md), so the flight model gets both the measured force and the
+/// measured moment.
+pub fn flight_table_rows(results: &[AngleResult], cp_over_dc: f64) -> Vec<[f64; 4]> {
+    mirror_rows(results, |r| [r.cd, r.cl, r.cm], [false, true, true])
         .into_iter()
-        .map(|(a, [cd, cm])| (a, cd, cm))
+        .map(|(a, [cd, cl, cm])| {
+            let ar = a.to_radians();
+            if a == 0.0 {
+                return [a, cd, 0.0, 0.0];
+            }
+            let lift = -cl;
+            [a, cd, lift, cm + cp_over_dc * (cd * ar.sin() + lift * ar.cos())]
+        })
         .collect()
 }
 
@@ -758,17 +776,24 @@ impl Scenario for CoeffsScenario {
             )?;
         }
         if body.is_none() {
+            let b = &run.inputs.body;
             let mut table = String::from(
-                "# Canopy coefficients from `paradyn coeffs` (coupled FSI wind-tunnel runs).\n\
-                 # C_D on S0; C_m about the confluence point O on S0 Dc, positive increasing alpha.\n",
+                "# Canopy coefficients from `paradyn coeffs` (coupled FSI wind-tunnel runs).\n",
             );
-            table.push_str(
-                "# Angles >= 0; a run at -alpha is mirrored into alpha (C_D even, C_m odd) and\n\
-                 # averaged with it; C_m(0) = 0 by symmetry.\n",
-            );
-            table.push_str("alpha_deg,cd,cm\n");
-            for (a, cd, cm) in flight_table_rows(&results) {
-                table.push_str(&format!("{a:?},{cd:?},{cm:?}\n"));
+            table.push_str(&format!(
+                "# C_D and C_L on S0 (C_L along the part of the canopy axis normal to the\n\
+                 # airspeed, the flight model's lift); C_m,cp the couple about the centre of\n\
+                 # pressure {:.3} m from O on S0 Dc (Dc = {} m), positive increasing alpha, which\n\
+                 # keeps the measured moment about O: C_m,O = C_m,cp - (l_cp/Dc)(C_D sin a + C_L cos a).\n\
+                 # Angles >= 0; a run at -alpha is mirrored into alpha (C_D even, C_L and C_m\n\
+                 # odd) and averaged with it; the odd columns are 0 at 0 deg by symmetry.\n",
+                b.cp_distance_m,
+                num(b.nominal_diameter_m)
+            ));
+            table.push_str("alpha_deg,cd,cl,cm_cp\n");
+            let cp_over_dc = b.cp_distance_m / b.nominal_diameter_m;
+            for [a, cd, cl, cm] in flight_table_rows(&results, cp_over_dc) {
+                table.push_str(&format!("{a:?},{cd:?},{cl:?},{cm:?}\n"));
             }
             paradyn_record::rundir::write_atomic(
                 &ctx.path("canopy-coefficients.csv"),
@@ -877,6 +902,9 @@ impl Scenario for CoeffsScenario {
                 reference_area_m2: b.reference_area_m2,
                 reference_length_m: b.reference_length_m,
             }),
+            canopy_cp_distance_m: body
+                .is_none()
+                .then_some(run.inputs.body.cp_distance_m),
             cd_uncertainty: col(&|r| r.cd_uncertainty),
             cm_uncertainty: col(&|r| r.cm_uncertainty),
             cd_drift: col(&|r| r.cd_drift),
@@ -954,12 +982,30 @@ mod tests {
             result(10.0, 1.12, -0.19),
             result(-20.0, 1.3, 0.4),
         ];
-        let t = flight_table_rows(&r);
+        // No lift: the couple about a centre of pressure 2 Dc from O is C_m + 2 C_D sin(alpha).
+        let t = flight_table_rows(&r, 2.0);
         assert_eq!(t.len(), 3);
-        assert_eq!(t[0], (0.0, 1.00, 0.0));
-        assert_eq!(t[1].0, 10.0);
-        assert!((t[1].1 - 1.11).abs() < 1e-12 && (t[1].2 + 0.20).abs() < 1e-12);
-        assert_eq!(t[2], (20.0, 1.3, -0.4));
+        assert_eq!(t[0], [0.0, 1.00, 0.0, 0.0]);
+        assert_eq!(t[1][0], 10.0);
+        let s10 = 10f64.to_radians().sin();
+        assert!((t[1][1] - 1.11).abs() < 1e-12 && t[1][2] == 0.0);
+        assert!((t[1][3] - (-0.20 + 2.0 * 1.11 * s10)).abs() < 1e-12);
+        let s20 = 20f64.to_radians().sin();
+        assert_eq!(t[2][..3], [20.0, 1.3, 0.0]);
+        assert!((t[2][3] - (-0.4 + 2.0 * 1.3 * s20)).abs() < 1e-12);
+        // The tunnel's C_L (along (cos a, 0, sin a)) is minus the flight model's, and the
+        // flight model's moment about O from the written row is the measured one.
+        let lifted = [AngleResult {
+            alpha_deg: 10.0,
+            cd: 0.62,
+            cl: 0.06,
+            cm: -0.084,
+            ..Default::default()
+        }];
+        let [_, cd, cl, cm_cp] = flight_table_rows(&lifted, 1.84)[0];
+        let c10 = 10f64.to_radians().cos();
+        assert_eq!(cl, -0.06);
+        assert!((cm_cp - 1.84 * (cd * s10 + cl * c10) + 0.084).abs() < 1e-15);
     }
 
     /// Deterministic pseudo-noise, uniform in [-0.5, 0.5) (a 64-bit LCG's top bits).

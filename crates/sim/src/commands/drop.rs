@@ -479,9 +479,22 @@ impl Scenario for DropScenario {
             }
             _ => {
                 ch.log(&mut rec, 0.0, LogLevel::Info, "drop started");
+                let flight = &loaded.config.flight;
                 for w in model.loads.warnings() {
-                    ch.log(&mut rec, 0.0, LogLevel::Warning, &w);
-                    eprintln!("warning: {w}");
+                    // A built-in table's notes are documented with it (the default FSI
+                    // table stops at 60 deg): logged, not printed.
+                    let builtin = [
+                        ("flight.canopy_table", &flight.canopy_table),
+                        ("flight.payload_table", &flight.payload_table),
+                    ]
+                    .iter()
+                    .any(|(k, v)| w.starts_with(k) && v.starts_with(crate::setup::BUILTIN));
+                    if builtin {
+                        ch.log(&mut rec, 0.0, LogLevel::Info, &w);
+                    } else {
+                        ch.log(&mut rec, 0.0, LogLevel::Warning, &w);
+                        eprintln!("warning: {w}");
+                    }
                 }
             }
         }
