@@ -309,6 +309,12 @@ fn bad_fsi_inputs_exit_2_naming_the_key() {
         "fsi.handover_area_ratio=0",
         "fsi.handover_area_ratio",
     );
+    // A hand-over means nothing to the wind tunnel's open canopy: refused, not ignored.
+    expect_bad(
+        "coeffs",
+        "fsi.handover_area_ratio=0.5",
+        "fsi.handover_area_ratio",
+    );
     let o = coarse(
         "inflate",
         &tmp("bad-handover-embedded"),

@@ -667,6 +667,14 @@ impl Scenario for CoeffsScenario {
         let c = &loaded.config;
         c.fsi.validate()?;
         c.coeffs.validate()?;
+        if c.fsi.handover_area_ratio.is_some() {
+            return Err(InputError::new(
+                "fsi.handover_area_ratio",
+                "applies to `inflate` and the coupled drop (penalty while the canopy opens, \
+                 then embedded); `coeffs` runs an open canopy with one coupling method \
+                 (`fsi.coupling.method`): remove it",
+            ));
+        }
         let inputs = read_flight_inputs(loaded)?;
         let model = match &c.coeffs.body {
             None => Model::Canopy(Box::new(CanopyMesh::generate(&c.canopy, &c.lines))),
