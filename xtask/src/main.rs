@@ -6,7 +6,10 @@
 //!   the generated parts of docs/fluid.md and docs/canopy.md from the module docs;
 //! - `bench`: run every criterion benchmark;
 //! - `samples`: write the record crate's sample MCAP, VTK and PNG files to `runs/samples/`;
-//! - `validate`: run the default scenarios and print their summaries.
+//! - `validate`: run the default scenarios (`drop`, `stability`, `fluid`, `mesh`) into
+//!   `runs/validate-*`; `validate fsi` also the paper-scale coupled runs whose recorded
+//!   results are in docs/validation.md and docs/fsi.md (the default `inflate`, about 3 min
+//!   on 2 cores, and the default `coeffs` sweep, 40-80 min), too slow for `cargo test`.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -83,12 +86,18 @@ fn main() -> Result<()> {
             Ok(())
         }
         "validate" => {
-            for cmd in ["drop", "stability", "fluid", "mesh"] {
+            let mut cmds = vec!["drop", "stability", "fluid", "mesh"];
+            match std::env::args().nth(2).as_deref() {
+                None => {}
+                Some("fsi") => cmds.extend(["inflate", "coeffs"]),
+                Some(other) => bail!("cargo xtask validate [fsi]: unknown `{other}`"),
+            }
+            for cmd in cmds {
                 let out = format!("runs/validate-{cmd}");
                 paradyn(&[cmd, "--force", "--out", &out])?;
             }
             Ok(())
         }
-        _ => bail!("usage: cargo xtask <ci|mesh|regen|bench|samples|validate>"),
+        _ => bail!("usage: cargo xtask <ci|mesh|regen|bench|samples|validate [fsi]>"),
     }
 }
