@@ -49,8 +49,8 @@ pub struct Summary {
     /// a_sys of eq. 30 as the paper means it: the decay rate of the payload pitch envelope
     /// after the largest gust, identified from the nonlinear response (matrix pencil over the
     /// fit window: the decay of the oscillation that carries most of the response; from the
-    /// largest gust whose response has one dominant oscillation, `a_sys_gust_mps`), 1/s
-    /// (negative: it grows). See docs/stability.md.
+    /// largest gust whose response has one dominant oscillation, else the largest;
+    /// `a_sys_gust_mps`), 1/s (negative: it grows). See docs/stability.md.
     pub a_sys_per_s: Option<f64>,
     /// Period of that oscillation, s.
     pub a_sys_period_s: Option<f64>,
@@ -396,10 +396,15 @@ pub fn analyse(
         let resolved = osc.all(|id| id.amplitude.abs() * 2.0 <= first.amplitude.abs());
         resolved.then_some(first)
     };
+    // When no gust has one (or there are none), the largest gust's leading oscillation.
     let (env, a_sys_id) = by_size
         .iter()
         .find_map(|g| dominant_oscillation(g).map(|id| (*g, Some(id))))
-        .unwrap_or((largest.unwrap_or(&small_gust), None));
+        .unwrap_or_else(|| {
+            let g = largest.unwrap_or(&small_gust);
+            let first = g.identified_modes.iter().find(|id| id.omega_rad_s > 1e-3);
+            (g, first.copied())
+        });
     let a_sys_lin = a_sys_id.and_then(|id| nearest_pitch_mode(&la.nine_report.modes, &id));
     let unstable_modes: Vec<UnstableMode> = la
         .nine_report
