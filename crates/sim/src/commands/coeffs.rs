@@ -104,6 +104,9 @@ pub struct CoeffsSummary {
     pub cm_drift: Vec<f64>,
     /// Whether each run's coefficients settled.
     pub settled: Vec<bool>,
+    /// Whether some step of each run's window coupled no point (its loads an artefact, the
+    /// angle left out of the table).
+    pub uncoupled: Vec<bool>,
     /// Each run's averaging window, s.
     pub averaging_window_s: Vec<[f64; 2]>,
     /// `cd` at 0 deg (NaN if not run).
@@ -282,6 +285,19 @@ pub struct AngleResult {
     pub window_start_s: f64,
     /// End of the averaging window (the end of the run), s.
     pub window_end_s: f64,
+    /// The fewest points the coupling held in any step of the window (the embedded
+    /// coupling's walls, the penalty's coupled nodes); 0 means the surface touched the air
+    /// nowhere in some step: a canopy folded within a cell crosses no grid face, so the
+    /// embedded coupling sees nothing and the loads are an artefact (docs/fsi.md).
+    pub min_coupled_points: f64,
+}
+
+impl AngleResult {
+    /// Some step of the averaging window coupled no point ([`AngleResult::min_coupled_points`]
+    /// is 0): the run's coefficients are not the surface's and are left out of the table.
+    pub fn uncoupled(&self) -> bool {
+        self.min_coupled_points <= 0.0
+    }
 }
 
 /// Mean and standard deviation.
@@ -504,6 +520,7 @@ pub fn run_angle(
             samples.cx.push(f[2] / qs);
             samples.cy.push(-f[0] / qs);
             samples.area.push(row.projected_area_m2);
+            samples.coupled.push(row.coupled_points);
         }
         if now >= next_check - 1e-12 {
             next_check += 0.25 * cp.window_s;
@@ -572,6 +589,7 @@ pub fn run_angle(
         settled,
         window_start_s: start,
         window_end_s: end,
+        min_coupled_points: sm.coupled[lo..].iter().fold(f64::INFINITY, |m, &c| m.min(c)),
     })
 }
 
@@ -585,6 +603,7 @@ struct Samples {
     cx: Vec<f64>,
     cy: Vec<f64>,
     area: Vec<f64>,
+    coupled: Vec<f64>,
 }
 
 /// Table rows `(alpha, columns)` from a sweep: angles >= 0 in increasing order; where both
@@ -640,9 +659,10 @@ pub fn mirror_rows<const N: usize>(
 /// centre of pressure, `cp_over_dc` = l_cp / Dc from O along the axis, is what keeps the
 /// measured moment about O: `C_m,cp = C_m,O + (l_cp / Dc) (C_D sin alpha + C_L cos alpha)`
 /// (docs/flight-dynamics.md), so the flight model gets both the measured force and the
-/// measured moment.
+/// measured moment. A run that lost its coupling ([`AngleResult::uncoupled`]) is left out.
 pub fn flight_table_rows(results: &[AngleResult], cp_over_dc: f64) -> Vec<[f64; 4]> {
-    mirror_rows(results, |r| [r.cd, r.cl, r.cm], [false, true, true])
+    let coupled: Vec<AngleResult> = results.iter().filter(|r| !r.uncoupled()).copied().collect();
+    mirror_rows(&coupled, |r| [r.cd, r.cl, r.cm], [false, true, true])
         .into_iter()
         .map(|(a, [cd, cl, cm])| {
             let ar = a.to_radians();
@@ -746,6 +766,15 @@ impl Scenario for CoeffsScenario {
                         LogLevel::Info,
                         &format!("alpha = {a} deg: C_D = {:.4}, C_m = {:.4}", r.cd, r.cm),
                     );
+                    if r.uncoupled() {
+                        let msg = format!(
+                            "alpha = {a} deg: in some step of the averaging window the surface \
+                             coupled no point of the grid (a canopy folded within a cell crosses \
+                             no face): its loads are an artefact, left out of the table"
+                        );
+                        rec.log(t0 + cp.t_end_s, LogLevel::Warning, &msg);
+                        eprintln!("warning: {msg}");
+                    }
                     results.push(r);
                 }
                 Err(e) => {
@@ -775,7 +804,9 @@ impl Scenario for CoeffsScenario {
                 num(b.reference_length_m)
             );
             t.push_str("alpha_deg,cx,cy,cm\n");
-            for [a, cx, cy, cm] in payload_rows(&results) {
+            let coupled: Vec<AngleResult> =
+                results.iter().filter(|r| !r.uncoupled()).copied().collect();
+            for [a, cx, cy, cm] in payload_rows(&coupled) {
                 t.push_str(&format!("{a:?},{cx:?},{cy:?},{cm:?}\n"));
             }
             paradyn_record::rundir::write_atomic(
@@ -798,6 +829,13 @@ impl Scenario for CoeffsScenario {
                 b.cp_distance_m,
                 num(b.nominal_diameter_m)
             ));
+            for r in results.iter().filter(|r| r.uncoupled()) {
+                table.push_str(&format!(
+                    "# Left out: alpha = {} deg, whose canopy coupled no point of the grid in some\n\
+                     # step of its window (folded within a cell: its loads are an artefact).\n",
+                    r.alpha_deg
+                ));
+            }
             table.push_str("alpha_deg,cd,cl,cm_cp\n");
             let cp_over_dc = b.cp_distance_m / b.nominal_diameter_m;
             for [a, cd, cl, cm] in flight_table_rows(&results, cp_over_dc) {
@@ -826,6 +864,7 @@ impl Scenario for CoeffsScenario {
             "settled",
             "window_start_s",
             "window_end_s",
+            "min_coupled_points",
         ];
         let mut csv = CsvWriter::create(ctx.path("coefficients.csv"), &cols)?;
         for r in &results {
@@ -847,6 +886,7 @@ impl Scenario for CoeffsScenario {
                 if r.settled { 1.0 } else { 0.0 },
                 r.window_start_s,
                 r.window_end_s,
+                r.min_coupled_points,
             ])?;
         }
         csv.finish()?;
@@ -918,6 +958,7 @@ impl Scenario for CoeffsScenario {
             cd_drift: col(&|r| r.cd_drift),
             cm_drift: col(&|r| r.cm_drift),
             settled: results.iter().map(|r| r.settled).collect(),
+            uncoupled: results.iter().map(AngleResult::uncoupled).collect(),
             averaging_window_s: results
                 .iter()
                 .map(|r| [r.window_start_s, r.window_end_s])
@@ -978,6 +1019,7 @@ mod tests {
             alpha_deg,
             cd,
             cm,
+            min_coupled_points: 600.0,
             ..Default::default()
         }
     }
@@ -1004,16 +1046,29 @@ mod tests {
         // The tunnel's C_L (along (cos a, 0, sin a)) is minus the flight model's, and the
         // flight model's moment about O from the written row is the measured one.
         let lifted = [AngleResult {
-            alpha_deg: 10.0,
-            cd: 0.62,
             cl: 0.06,
-            cm: -0.084,
-            ..Default::default()
+            ..result(10.0, 0.62, -0.084)
         }];
         let [_, cd, cl, cm_cp] = flight_table_rows(&lifted, 1.84)[0];
         let c10 = 10f64.to_radians().cos();
         assert_eq!(cl, -0.06);
         assert!((cm_cp - 1.84 * (cd * s10 + cl * c10) + 0.084).abs() < 1e-15);
+        // A run whose surface coupled no point in some step of its window (a canopy folded
+        // within a cell) is left out; one coupled point is enough to keep it.
+        let lost = [
+            result(0.0, 0.62, 0.0),
+            AngleResult {
+                min_coupled_points: 0.0,
+                ..result(90.0, 0.0, 0.0)
+            },
+            AngleResult {
+                min_coupled_points: 1.0,
+                ..result(60.0, 0.07, -0.04)
+            },
+        ];
+        assert!(lost[1].uncoupled() && !lost[2].uncoupled());
+        let t = flight_table_rows(&lost, 1.84);
+        assert_eq!(t.iter().map(|r| r[0]).collect::<Vec<_>>(), [0.0, 60.0]);
     }
 
     /// Deterministic pseudo-noise, uniform in [-0.5, 0.5) (a 64-bit LCG's top bits).
