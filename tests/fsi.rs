@@ -212,7 +212,14 @@ fn coefficients_are_mirror_symmetric_and_feed_the_flight_model() {
     );
     assert_eq!(s["settled"].as_array().unwrap().len(), 3);
     // Every run kept walls on the grid in every step of its window.
-    assert!(s["uncoupled"].as_array().unwrap().iter().all(|u| u == false), "{s}");
+    assert!(
+        s["uncoupled"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|u| u == false),
+        "{s}"
+    );
     let drop = d.join("drop");
     let o = run(&[
         "drop",
