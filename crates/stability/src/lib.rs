@@ -390,11 +390,20 @@ pub fn analyse(
     // gust is used then (`a_sys_gust_mps` says which).
     let mut by_size: Vec<&GustResponse> = gust_responses.iter().collect();
     by_size.sort_by(|a, b| b.amplitude_mps.total_cmp(&a.amplitude_mps));
+    let oscillations = |g: &GustResponse| {
+        g.identified_modes
+            .iter()
+            .filter(|id| id.omega_rad_s > 1e-3)
+            .copied()
+            .collect::<Vec<_>>()
+    };
     let dominant_oscillation = |g: &GustResponse| {
-        let mut osc = g.identified_modes.iter().filter(|id| id.omega_rad_s > 1e-3);
-        let first = osc.next().copied()?;
-        let resolved = osc.all(|id| id.amplitude.abs() * 2.0 <= first.amplitude.abs());
-        resolved.then_some(first)
+        let osc = oscillations(g);
+        let (first, rest) = osc.split_first()?;
+        let resolved = rest
+            .iter()
+            .all(|id| id.amplitude.abs() * 2.0 <= first.amplitude.abs());
+        resolved.then_some(*first)
     };
     // When no gust has one (or there are none), the largest gust's leading oscillation.
     let (env, a_sys_id) = by_size
@@ -402,8 +411,7 @@ pub fn analyse(
         .find_map(|g| dominant_oscillation(g).map(|id| (*g, Some(id))))
         .unwrap_or_else(|| {
             let g = largest.unwrap_or(&small_gust);
-            let first = g.identified_modes.iter().find(|id| id.omega_rad_s > 1e-3);
-            (g, first.copied())
+            (g, oscillations(g).first().copied())
         });
     let a_sys_lin = a_sys_id.and_then(|id| nearest_pitch_mode(&la.nine_report.modes, &id));
     let unstable_modes: Vec<UnstableMode> = la

@@ -609,14 +609,15 @@ struct Samples {
 /// Table rows `(alpha, columns)` from a sweep: angles >= 0 in increasing order; where both
 /// `alpha` and `-alpha` were run they are averaged as a mirror pair (a column marked `odd`
 /// changes sign), a negative angle without its mirror is mirrored, and odd columns are 0 at
-/// `alpha = 0` by symmetry (the flight model needs an odd column to vanish there).
+/// `alpha = 0` by symmetry (the flight model needs an odd column to vanish there). A run that
+/// lost its coupling ([`AngleResult::uncoupled`]) is left out.
 pub fn mirror_rows<const N: usize>(
     results: &[AngleResult],
     columns: impl Fn(&AngleResult) -> [f64; N],
     odd: [bool; N],
 ) -> Vec<(f64, [f64; N])> {
     let mut rows: Vec<(f64, [f64; N], usize)> = Vec::new();
-    for r in results {
+    for r in results.iter().filter(|r| !r.uncoupled()) {
         let (a, sign) = if r.alpha_deg < 0.0 {
             (-r.alpha_deg, -1.0)
         } else {
@@ -659,10 +660,10 @@ pub fn mirror_rows<const N: usize>(
 /// centre of pressure, `cp_over_dc` = l_cp / Dc from O along the axis, is what keeps the
 /// measured moment about O: `C_m,cp = C_m,O + (l_cp / Dc) (C_D sin alpha + C_L cos alpha)`
 /// (docs/flight-dynamics.md), so the flight model gets both the measured force and the
-/// measured moment. A run that lost its coupling ([`AngleResult::uncoupled`]) is left out.
+/// measured moment. A run that lost its coupling ([`AngleResult::uncoupled`]) is left out
+/// ([`mirror_rows`]).
 pub fn flight_table_rows(results: &[AngleResult], cp_over_dc: f64) -> Vec<[f64; 4]> {
-    let coupled: Vec<AngleResult> = results.iter().filter(|r| !r.uncoupled()).copied().collect();
-    mirror_rows(&coupled, |r| [r.cd, r.cl, r.cm], [false, true, true])
+    mirror_rows(results, |r| [r.cd, r.cl, r.cm], [false, true, true])
         .into_iter()
         .map(|(a, [cd, cl, cm])| {
             let ar = a.to_radians();
@@ -804,9 +805,7 @@ impl Scenario for CoeffsScenario {
                 num(b.reference_length_m)
             );
             t.push_str("alpha_deg,cx,cy,cm\n");
-            let coupled: Vec<AngleResult> =
-                results.iter().filter(|r| !r.uncoupled()).copied().collect();
-            for [a, cx, cy, cm] in payload_rows(&coupled) {
+            for [a, cx, cy, cm] in payload_rows(&results) {
                 t.push_str(&format!("{a:?},{cx:?},{cy:?},{cm:?}\n"));
             }
             paradyn_record::rundir::write_atomic(
