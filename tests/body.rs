@@ -156,6 +156,38 @@ fn the_moment_is_taken_about_the_mesh_origin() {
     assert!((h / 0.3 * g(&sa, "cy")).abs() > 0.05);
 }
 
+/// Tail first (|alpha| > 90 deg) the body is run turned by half a turn about y at
+/// `alpha - 180 deg` and its loads turned back: an asymmetric body (a cube 0.2 m above the
+/// mesh origin) at 150 deg is the same computation as that body turned by hand at -30 deg,
+/// so `C_x = -C_x'`, `C_y = -C_y'` and `C_m = C_m'` to the last bit; and it pushes against
+/// its travel (C_x < 0 flying tail first). A canopy keeps [-90, 90] (exit 2).
+#[test]
+fn tail_first_angles_are_the_body_turned_by_half_a_turn() {
+    let d = tmp("tail-first");
+    let (a, b) = (d.join("a.msh"), d.join("b.msh"));
+    let mut turned = cube(0.3, [0.0, 0.0, 0.2]);
+    std::fs::write(&a, write_gmsh(&turned)).unwrap();
+    for i in 0..turned.nodes.len() {
+        let p = turned.nodes.get(i);
+        turned.nodes.set(i, [-p[0], p[1], -p[2]]);
+    }
+    std::fs::write(&b, write_gmsh(&turned)).unwrap();
+    let sa = coarse_body_run(&d.join("a"), &a, "coeffs.alpha_deg=[150]", &[]);
+    let sb = coarse_body_run(&d.join("b"), &b, "coeffs.alpha_deg=[-30]", &[]);
+    let g = |s: &serde_json::Value, k: &str| column(s, k)[0];
+    eprintln!("a {sa} b {sb}");
+    assert_eq!(g(&sa, "cx"), -g(&sb, "cx"));
+    assert_eq!(g(&sa, "cy"), -g(&sb, "cy"));
+    assert_eq!(g(&sa, "cm"), g(&sb, "cm"));
+    assert!(g(&sa, "cx") < 0.0 && g(&sa, "cy") > 0.0, "{sa}");
+    common::expect_bad(
+        &tmp("canopy-150"),
+        "coeffs",
+        "coeffs.alpha_deg=[0,150]",
+        "coeffs.alpha_deg[1]",
+    );
+}
+
 fn expect_bad(set: &str, needle: &str) {
     common::expect_bad(
         &tmp(&format!("bad-{}", needle.len())),

@@ -42,7 +42,7 @@ fn shipped_tables_are_the_builtin_tables() {
     let p = paradyn_flight::PayloadTable::parse_csv(&payload, "payload.csv").unwrap();
     assert!(c == paradyn_flight::CanopyTable::synthetic());
     assert!(f == paradyn_flight::CanopyTable::paper_default());
-    assert!(p == paradyn_flight::PayloadTable::paper_default());
+    assert!(p == paradyn_flight::PayloadTable::synthetic());
 }
 
 #[test]
@@ -62,15 +62,48 @@ fn the_shipped_fsi_cases_parse_and_validate() {
     }
 }
 
-/// The FSI-derived payload table that ships (not the default) is a valid
-/// `flight.payload_table`, with its odd columns 0 at 0 deg.
+/// The numeric rows of a shipped table (comments and the header left out).
+fn table_rows(text: &str) -> Vec<Vec<f64>> {
+    text.lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("alpha"))
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect()
+}
+
+/// The FSI-derived payload tables that ship are valid `flight.payload_table`s with their odd
+/// columns 0 at 0 deg; the finned one (`builtin:payload-fsi`, compiled in) is the file, covers
+/// 0-180 deg, pushes against the cross flow (C_y > 0) and is restoring towards nose first
+/// (C_m < 0) at every angle between, and its slope at 0 deg lies between the Barrowman and the
+/// Pitts-Nielsen-Kaattari estimates' C_m and within the 10-cell grid's measured excess of
+/// the latter (docs/validation.md: C_y 5.44 / 7.22 per rad, C_m -1.63 / -3.85 per rad; the
+/// 10-cell grid gives 37 % / 24 % more than its 10 / 20-cell extrapolation at 5 deg).
 #[test]
-fn the_shipped_fsi_payload_table_parses() {
-    let name = "payload-finless-fsi.csv";
+fn the_shipped_fsi_payload_tables_parse_and_the_finned_one_is_restoring() {
+    for name in ["payload-finless-fsi.csv", "payload-fsi.csv"] {
+        let text = std::fs::read_to_string(root().join("solver-configs").join(name)).unwrap();
+        let t = paradyn_flight::PayloadTable::parse_csv(&text, name).unwrap();
+        let c0 = t.eval(0.0);
+        assert!(c0.cx > 0.0 && c0.cy == 0.0 && c0.cm == 0.0, "{name}");
+    }
+    let name = "payload-fsi.csv";
     let text = std::fs::read_to_string(root().join("solver-configs").join(name)).unwrap();
-    let t = paradyn_flight::PayloadTable::parse_csv(&text, name).unwrap();
-    let c0 = t.eval(0.0);
-    assert!(c0.cx > 0.0 && c0.cy == 0.0 && c0.cm == 0.0);
+    assert_eq!(text, paradyn_flight::tables::FSI_PAYLOAD_CSV);
+    let rows = table_rows(&text);
+    assert!(
+        rows.len() >= 12 && rows.last().unwrap()[0] == 180.0,
+        "{rows:?}"
+    );
+    assert!(
+        rows[1..rows.len() - 1]
+            .iter()
+            .all(|r| r[2] > 0.0 && r[3] < 0.0),
+        "C_y > 0, C_m < 0: {rows:?}"
+    );
+    let t = paradyn_flight::PayloadTable::fsi();
+    let a = 5f64.to_radians();
+    let (cy, cm) = (t.eval(a).cy / a, t.eval(a).cm / a);
+    assert!(cy > 7.22 && cy < 7.22 * 1.5, "C_y slope {cy} per rad");
+    assert!(cm < -1.63 && cm > -3.85 * 1.5, "C_m slope {cm} per rad");
 }
 
 /// The FSI-derived canopy table that ships (not the default) is a valid
@@ -80,11 +113,7 @@ fn the_shipped_fsi_canopy_table_parses_and_is_restoring() {
     let name = "canopy-dgb-fsi.csv";
     let text = std::fs::read_to_string(root().join("solver-configs").join(name)).unwrap();
     let t = paradyn_flight::CanopyTable::parse_csv(&text, name).unwrap();
-    let rows: Vec<Vec<f64>> = text
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.starts_with("alpha"))
-        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
-        .collect();
+    let rows = table_rows(&text);
     // 0-60 deg (the 90 deg run of 2026-12-24 lost its canopy from the grid: left out, the
     // flight model extends the table).
     assert!(

@@ -1,9 +1,10 @@
-//! Closed rigid-body surfaces for the coupling (the payload the canopy pulls, verification
+//! Rigid-body surfaces for the coupling (the payload the canopy pulls, verification
 //! boxes): watertight triangle meshes, counter-clockwise about the outward normal (see
-//! [`Mesh`]), part id 0, no segments.
+//! [`Mesh`]), part id 0, no segments, and open fin sheets to add to them.
 //!
 //! - [`payload_body`]: a cylinder with a conical nose, axis along z, tip at the lowest z;
-//! - [`box_body`]: a rectangular box centred on the origin.
+//! - [`box_body`]: a rectangular box centred on the origin;
+//! - [`wrap_around_fins`]: open curved fin sheets to add to a payload ([`merged`]).
 //!
 //! Round cross-sections are the polygon inscribed in the circle (nodes on the circle), so the
 //! enclosed volume and projected area are those of the polygon, not of the circle.
@@ -103,6 +104,92 @@ pub fn payload_body(
     }
     m.triangle_part = vec![0; m.triangles.len()];
     m
+}
+
+/// Wrap-around fins: `count` open sheets, each a cylindrical arc of the body radius `r_m`
+/// (the shape a fin stowed against the body keeps when it unfolds) spanning `arc_deg` of turn,
+/// `chord_m` long along z from `z_te_m - chord_m` (leading edge) to `z_te_m` (trailing edge).
+///
+/// Fin `k`'s root lies on the body circle at `phi_k = 2 pi k / count`; leaving the root
+/// radially, the sheet curves towards +phi about the centre `r (e_r + e_phi)` of its arc (the
+/// point one radius along the body's tangent from the root), so its cross-section is
+/// `r e_r + r (sin t e_r + (1 - cos t) e_phi)` for `t` in `[0, arc]`. Each fin is an
+/// `arc_cells` x `chord_cells` grid of quads split into two triangles; the fins share no nodes
+/// with each other or with the body (the root touches the body circle; the polygon of a body
+/// mesh lies inside it by at most `r (1 - cos(pi / around))`). Part id 0 (the body's), no
+/// segments.
+///
+/// Turning the set by `2 pi / count` maps it onto itself, so for an even `count` it is
+/// symmetric under a half-turn about z: the flow at `-alpha` in the xz plane is the flow at
+/// `+alpha` turned by pi, and a force along x is odd in alpha (the fins are handed, so the
+/// set has no mirror plane: a side force along y and a rolling moment may appear).
+///
+/// # Panics
+/// If `count == 0`, a cell count is 0, or `r_m`, `chord_m`, `arc_deg` are not positive and
+/// finite.
+pub fn wrap_around_fins(
+    r_m: f64,
+    chord_m: f64,
+    arc_deg: f64,
+    z_te_m: f64,
+    count: usize,
+    arc_cells: usize,
+    chord_cells: usize,
+) -> Mesh {
+    assert!(count >= 1, "wrap_around_fins: count = 0");
+    assert!(
+        arc_cells >= 1 && chord_cells >= 1,
+        "wrap_around_fins: cell counts must be positive"
+    );
+    assert!(
+        [r_m, chord_m, arc_deg]
+            .iter()
+            .all(|v| v.is_finite() && *v > 0.0)
+            && z_te_m.is_finite(),
+        "wrap_around_fins: radius {r_m} m, chord {chord_m} m and arc {arc_deg} deg must be \
+         positive"
+    );
+    let mut m = Mesh::default();
+    let arc = arc_deg.to_radians();
+    for k in 0..count {
+        let (s, c) = (2.0 * PI * k as f64 / count as f64).sin_cos();
+        let (er, ephi) = ([c, s], [-s, c]);
+        let first = m.nodes.len() as u32;
+        for i in 0..=chord_cells {
+            let z = z_te_m - chord_m + chord_m * i as f64 / chord_cells as f64;
+            for j in 0..=arc_cells {
+                let t = arc * j as f64 / arc_cells as f64;
+                let (a, b) = (r_m * (1.0 + t.sin()), r_m * (1.0 - t.cos()));
+                m.nodes
+                    .push([a * er[0] + b * ephi[0], a * er[1] + b * ephi[1], z]);
+            }
+        }
+        let at = |i: usize, j: usize| first + (i * (arc_cells + 1) + j) as u32;
+        for i in 0..chord_cells {
+            for j in 0..arc_cells {
+                let (p00, p01, p11, p10) = (at(i, j), at(i, j + 1), at(i + 1, j + 1), at(i + 1, j));
+                m.triangles.push([p00, p01, p11]);
+                m.triangles.push([p00, p11, p10]);
+            }
+        }
+    }
+    m.triangle_part = vec![0; m.triangles.len()];
+    m
+}
+
+/// `a` with `b`'s nodes and elements appended (`b`'s indices shifted past `a`'s nodes).
+pub fn merged(mut a: Mesh, b: &Mesh) -> Mesh {
+    let shift = a.nodes.len() as u32;
+    for i in 0..b.nodes.len() {
+        a.nodes.push(b.nodes.get(i));
+    }
+    a.triangles
+        .extend(b.triangles.iter().map(|t| t.map(|v| v + shift)));
+    a.triangle_part.extend_from_slice(&b.triangle_part);
+    a.segments
+        .extend(b.segments.iter().map(|s| s.map(|v| v + shift)));
+    a.segment_part.extend_from_slice(&b.segment_part);
+    a
 }
 
 /// A closed rectangular box of edge lengths `size_m` (x, y, z), centred on the origin; each face
@@ -286,6 +373,68 @@ mod tests {
                 assert!(c[2] > 0.0, "base triangle {t:?} faces down");
             }
         }
+    }
+
+    /// The fins' geometry is exact: every node at its arc's radius from the arc's centre, the
+    /// root on the body circle, the tip at `r sqrt((1 + sin a)^2 + (1 - cos a)^2)` from the
+    /// axis; the sheet area `count * chord * r * arc` to the chord of the polygon; a turn by
+    /// `2 pi / count` maps the node set onto itself; merged with a body, the body stays
+    /// closed.
+    #[test]
+    fn wrap_around_fins_are_exact_arcs_with_rotational_symmetry() {
+        let (r, chord, arc, zte, n) = (0.15, 0.3, 60.0_f64, 0.6, 6);
+        let f = wrap_around_fins(r, chord, arc, zte, n, 8, 5);
+        f.check().unwrap();
+        assert_eq!(f.triangles.len(), n * 8 * 5 * 2);
+        assert!(f.triangle_part.iter().all(|&p| p == 0));
+        let a = arc.to_radians();
+        let tip = r * ((1.0 + a.sin()).powi(2) + (1.0 - a.cos()).powi(2)).sqrt();
+        let mut rmax: f64 = 0.0;
+        for i in 0..f.nodes.len() {
+            let p = f.nodes.get(i);
+            let rho = p[0].hypot(p[1]);
+            rmax = rmax.max(rho);
+            assert!(p[2] >= zte - chord - 1e-12 && p[2] <= zte + 1e-12);
+            // Some fin's arc centre lies one radius from this node.
+            let on_arc = (0..n).any(|k| {
+                let (s, c) = (2.0 * PI * k as f64 / n as f64).sin_cos();
+                let centre = [r * (c - s), r * (s + c)];
+                ((p[0] - centre[0]).hypot(p[1] - centre[1]) - r).abs() < 1e-12
+            });
+            assert!(on_arc, "node {i} {p:?} off every arc");
+        }
+        assert!((rmax - tip).abs() < 1e-12, "tip radius {rmax} vs {tip}");
+        let roots = (0..f.nodes.len())
+            .filter(|&i| {
+                let p = f.nodes.get(i);
+                (p[0].hypot(p[1]) - r).abs() < 1e-12
+            })
+            .count();
+        assert_eq!(roots, n * 6);
+        // Polygonal arc of 8 chords: area count * chord * 8 * 2 r sin(a / 16).
+        let exact = n as f64 * chord * 8.0 * 2.0 * r * (a / 16.0).sin();
+        assert!((f.area(&f.nodes, None) - exact).abs() < 1e-12);
+        let turn = 2.0 * PI / n as f64;
+        let (s, c) = turn.sin_cos();
+        for i in 0..f.nodes.len() {
+            let p = f.nodes.get(i);
+            let q = [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]];
+            let hit = (0..f.nodes.len()).any(|j| {
+                let o = f.nodes.get(j);
+                (0..3).all(|d| (o[d] - q[d]).abs() < 1e-12)
+            });
+            assert!(hit, "node {i} turned by 2 pi / {n} is no node");
+        }
+        let body = payload_body(1.2, 0.3, 0.3, 0.6, 32, 17);
+        let nb = body.triangles.len();
+        let all = merged(body.clone(), &f);
+        all.check().unwrap();
+        assert_eq!(all.triangles.len(), nb + f.triangles.len());
+        let mut b_only = all.clone();
+        b_only.triangles.truncate(nb);
+        b_only.triangle_part.truncate(nb);
+        b_only.nodes = body.nodes.clone();
+        assert_closed(&b_only);
     }
 
     #[test]

@@ -44,6 +44,6 @@ pub use fem::{
 };
 pub mod body;
 mod dgb;
-pub use body::{box_body, payload_body};
+pub use body::{box_body, merged, payload_body, wrap_around_fins};
 pub mod io;
 pub use io::{read_gmsh, read_lsdyna, read_vtu, write_gmsh, write_lsdyna, MeshError};

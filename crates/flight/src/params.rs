@@ -399,7 +399,8 @@ pub struct FlightParams {
     /// `solver-configs/canopy-dgb-fsi.csv`); `builtin:canopy-dgb` is the synthetic one
     /// (`solver-configs/canopy-dgb.csv`).
     pub canopy_table: String,
-    /// Payload coefficient table (path or built-in name). Default `builtin:payload`.
+    /// Payload coefficient table (path or built-in name). Default `builtin:payload-fsi` (the
+    /// finned payload in the FSI wind tunnel; `builtin:payload` is the synthetic table).
     pub payload_table: String,
     /// Integrator.
     pub integrator: IntegratorParams,
@@ -438,7 +439,7 @@ impl Default for FlightParams {
             initial: InitialParams::default(),
             release: None,
             canopy_table: "builtin:canopy-dgb-fsi".into(),
-            payload_table: "builtin:payload".into(),
+            payload_table: "builtin:payload-fsi".into(),
             integrator: IntegratorParams::default(),
             deployment: DeploymentParams::default(),
             inflation: InflationParams::default(),

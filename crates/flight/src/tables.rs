@@ -529,10 +529,37 @@ impl PayloadTable {
         .map(|table| Self { table })
     }
 
-    /// The built-in synthetic payload table (`solver-configs/payload.csv`).
+    /// The default payload table: the finned payload's FSI one ([`PayloadTable::fsi`],
+    /// `builtin:payload-fsi`).
     pub fn paper_default() -> Self {
+        Self::fsi()
+    }
+
+    /// The built-in synthetic payload table (`solver-configs/payload.csv`,
+    /// `builtin:payload`): assumed values shaped after the paper's Fig. 12, the default
+    /// before the FSI table.
+    pub fn synthetic() -> Self {
         Self::parse_csv(DEFAULT_PAYLOAD_CSV, "solver-configs/payload.csv")
             .expect("the built-in payload table parses")
+    }
+
+    /// The default finned payload's coefficients from the FSI wind tunnel (`paradyn coeffs
+    /// --config solver-configs/payload-coeffs.toml` on `meshes/payload.msh`;
+    /// `solver-configs/payload-fsi.csv`, `builtin:payload-fsi`), measured to 90 deg and
+    /// extended beyond by the large-angle law of the module docs.
+    pub fn fsi() -> Self {
+        Self::parse_csv(FSI_PAYLOAD_CSV, "solver-configs/payload-fsi.csv")
+            .expect("the built-in FSI payload table parses")
+    }
+
+    /// A built-in table by name (`payload-fsi` or `payload`, the part of a `builtin:NAME`
+    /// reference after the prefix); `None` for another name.
+    pub fn builtin(name: &str) -> Option<Self> {
+        match name {
+            "payload-fsi" => Some(Self::fsi()),
+            "payload" => Some(Self::synthetic()),
+            _ => None,
+        }
     }
 
     /// All coefficients zero (verification: no payload aerodynamics).
@@ -565,5 +592,11 @@ pub const FSI_CANOPY_CSV: &str = include_str!("../../../solver-configs/canopy-dg
 pub const SYNTHETIC_CANOPY_CSV: &str = include_str!("../../../solver-configs/canopy-dgb.csv");
 /// Names of the built-in canopy tables ([`CanopyTable::builtin`]), the default first.
 pub const CANOPY_BUILTINS: [&str; 2] = ["canopy-dgb-fsi", "canopy-dgb"];
-/// Text of `solver-configs/payload.csv`, compiled in so the crate runs standalone.
+/// Text of `solver-configs/payload.csv` (the synthetic payload table), compiled in so the
+/// crate runs standalone.
 pub const DEFAULT_PAYLOAD_CSV: &str = include_str!("../../../solver-configs/payload.csv");
+/// Text of `solver-configs/payload-fsi.csv` (the default payload table: the finned payload's
+/// FSI one).
+pub const FSI_PAYLOAD_CSV: &str = include_str!("../../../solver-configs/payload-fsi.csv");
+/// Names of the built-in payload tables ([`PayloadTable::builtin`]), the default first.
+pub const PAYLOAD_BUILTINS: [&str; 2] = ["payload-fsi", "payload"];

@@ -35,12 +35,42 @@ fn synthetic_tables_have_the_papers_shape() {
         c.table().extended_from_deg().is_none(),
         "the default reaches 180 deg"
     );
-    let p = PayloadTable::paper_default();
+    let p = PayloadTable::synthetic();
+    assert!(p == PayloadTable::builtin("payload").unwrap());
     let e = p.eval(10f64.to_radians());
     assert!((e.cx - 0.54).abs() < 1e-12 && (e.cy - 0.30).abs() < 1e-12);
     assert!((e.cm + 0.20).abs() < 1e-12);
     assert!(SYNTHETIC_CANOPY_CSV.contains("alpha_deg,cd,cl,cm_cp"));
     assert!(DEFAULT_PAYLOAD_CSV.contains("alpha_deg,cx,cy,cm"));
+}
+
+/// The default payload table is the finned payload's from the FSI wind tunnel, measured to 180
+/// deg (nose first to tail first: not extended), restoring towards nose first and pushing
+/// against the cross flow at every angle, tail first pushed back against its travel; the
+/// synthetic one stays available by name.
+#[test]
+fn the_default_payload_table_is_the_fsi_one() {
+    let p = PayloadTable::paper_default();
+    assert!(p == PayloadTable::fsi());
+    assert!(PayloadTable::builtin("payload-fsi").unwrap() == p);
+    assert!(PayloadTable::builtin("payload").unwrap() == PayloadTable::synthetic());
+    assert!(PayloadTable::builtin("payload-dgb").is_none());
+    assert_eq!(p.table().extended_from_deg(), None);
+    assert_eq!((p.eval(0.0).cy, p.eval(0.0).cm), (0.0, 0.0));
+    let pi = std::f64::consts::PI;
+    assert_eq!((p.eval(pi).cy, p.eval(pi).cm), (0.0, 0.0));
+    assert!(p.eval(0.0).cx > 0.0 && p.eval(pi).cx < 0.0);
+    for k in 1..180 {
+        let a = (k as f64).to_radians();
+        let (e, m) = (p.eval(a), p.eval(-a));
+        assert!(e.cy > 0.0 && e.cm < 0.0, "{k} deg: {e:?}");
+        // Mirror-symmetric to round-off (the interpolation at -alpha).
+        let near = |x: f64, y: f64| (x - y).abs() <= 1e-14 * y.abs().max(1.0);
+        assert!(
+            near(m.cx, e.cx) && near(m.cy, -e.cy) && near(m.cm, -e.cm),
+            "{k} deg"
+        );
+    }
 }
 
 /// The default canopy table is the FSI wind tunnel's: C_D(0) in the band for the

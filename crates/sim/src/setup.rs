@@ -38,10 +38,16 @@ pub fn read_flight_inputs(loaded: &Loaded<Config>) -> Result<FlightInputs, Input
     };
     let payload_table =
         match builtin_or_file(loaded, "flight.payload_table", &c.flight.payload_table)? {
-            Source::Builtin(name) if name == "payload" => PayloadTable::paper_default(),
-            Source::Builtin(name) => {
-                return Err(unknown_builtin("flight.payload_table", &name, &["payload"]))
-            }
+            Source::Builtin(name) => match PayloadTable::builtin(&name) {
+                Some(t) => t,
+                None => {
+                    return Err(unknown_builtin(
+                        "flight.payload_table",
+                        &name,
+                        &paradyn_flight::tables::PAYLOAD_BUILTINS,
+                    ))
+                }
+            },
             Source::File(path, text) => {
                 PayloadTable::parse_csv(&text, &path.display().to_string())?
             }
@@ -176,17 +182,54 @@ fn unknown_builtin(key: &str, name: &str, known: &[&str]) -> InputError {
 /// section's cylinder of `diameter_m` and `length_m` with a conical nose of a quarter of the
 /// length (the solid that the default inertia is computed for), the nose towards -z, the
 /// origin at the centre of mass (half the length from the nose, as the flight model places
-/// it), 32 nodes around and 17 rings on the cylinder.
+/// it), 32 nodes around and 17 rings on the cylinder; with the paper's six wrap-around fins
+/// ([`PAYLOAD_FINS`]).
 pub fn payload_mesh(p: &paradyn_flight::PayloadParams) -> Mesh {
-    paradyn_canopy::payload_body(
+    let body = paradyn_canopy::payload_body(
         p.length_m,
         p.diameter_m,
         0.25 * p.length_m,
         0.5 * p.length_m,
         32,
         17,
-    )
+    );
+    let f = PAYLOAD_FINS;
+    let fins = paradyn_canopy::wrap_around_fins(
+        0.5 * p.diameter_m,
+        f.chord_diameters * p.diameter_m,
+        360.0 / f.count as f64,
+        0.5 * p.length_m,
+        f.count,
+        f.arc_cells,
+        f.chord_cells,
+    );
+    paradyn_canopy::merged(body, &fins)
 }
+
+/// The default payload's fins (the paper: "six wrap-around fins", no dimensions given; these
+/// are assumptions, docs/flight-dynamics.md): `count` open curved sheets at the base, each an
+/// arc of the body radius over `360 / count` deg (the fin stowed covers its share of the
+/// circumference), `chord_diameters` body diameters long with the trailing edge at the base,
+/// uncanted. Deployed, a fin reaches `0.93` radii beyond the body.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PayloadFins {
+    /// Fins.
+    pub count: usize,
+    /// Chord in body diameters.
+    pub chord_diameters: f64,
+    /// Mesh cells along the arc.
+    pub arc_cells: usize,
+    /// Mesh cells along the chord.
+    pub chord_cells: usize,
+}
+
+/// Six fins one diameter long (see [`PayloadFins`]).
+pub const PAYLOAD_FINS: PayloadFins = PayloadFins {
+    count: 6,
+    chord_diameters: 1.0,
+    arc_cells: 6,
+    chord_cells: 6,
+};
 
 /// Read a mesh file by its extension: Gmsh `.msh`, VTK `.vtu` (ASCII) or LS-DYNA
 /// `.k`/`.key`/`.dyn`, checked ([`paradyn_canopy::Mesh::check`]); `key` is the config key

@@ -113,7 +113,8 @@ pub struct CoeffsSummary {
     pub cd_alpha0: f64,
     /// `cm` at 0 deg.
     pub cm_alpha0: f64,
-    /// Slope of `cm` at the smallest non-negative angle, per rad.
+    /// Slope of `cm` from 0 deg to the next angle, per rad (NaN without 0 deg and a larger
+    /// angle).
     pub dcm_dalpha_per_rad: f64,
     /// That slope is negative.
     pub statically_stable: bool,
@@ -609,7 +610,8 @@ struct Samples {
 /// Table rows `(alpha, columns)` from a sweep: angles >= 0 in increasing order; where both
 /// `alpha` and `-alpha` were run they are averaged as a mirror pair (a column marked `odd`
 /// changes sign), a negative angle without its mirror is mirrored, and odd columns are 0 at
-/// `alpha = 0` by symmetry (the flight model needs an odd column to vanish there). A run that
+/// `alpha = 0` and 180 deg (a body's tail-first end) by symmetry (the flight model needs an
+/// odd column to vanish there: `-180` and `180` deg are one attitude). A run that
 /// lost its coupling ([`AngleResult::uncoupled`]) is left out.
 pub fn mirror_rows<const N: usize>(
     results: &[AngleResult],
@@ -643,7 +645,11 @@ pub fn mirror_rows<const N: usize>(
     rows.into_iter()
         .map(|(a, mut c, n)| {
             for (x, &o) in c.iter_mut().zip(&odd) {
-                *x = if o && a == 0.0 { 0.0 } else { *x / n as f64 };
+                *x = if o && (a == 0.0 || a == 180.0) {
+                    0.0
+                } else {
+                    *x / n as f64
+                };
             }
             (a, c)
         })
@@ -928,10 +934,10 @@ impl Scenario for CoeffsScenario {
                 )?;
             }
         }
-        // Static stability from the slope at the smallest non-negative angle.
+        // Static stability from the slope at 0 deg (0 and the next angle).
         let slope = results
             .windows(2)
-            .find(|w| w[0].alpha_deg >= 0.0)
+            .find(|w| w[0].alpha_deg == 0.0)
             .map(|w| (w[1].cm - w[0].cm) / (w[1].alpha_deg - w[0].alpha_deg).to_radians());
         let zero = results.iter().find(|r| r.alpha_deg == 0.0);
         let col = |f: &dyn Fn(&AngleResult) -> f64| results.iter().map(f).collect::<Vec<_>>();
@@ -987,24 +993,41 @@ impl Scenario for CoeffsScenario {
     }
 
     fn describe(s: &CoeffsSummary) -> String {
-        let mut t = format!(
-            "canopy coefficients at {} angles ({:.0} s):\n",
-            s.angles, s.wall_time_s
-        );
-        for ((a, cd), cm) in s.alpha_deg.iter().zip(&s.cd).zip(&s.cm) {
-            t.push_str(&format!(
-                "  alpha {a:>6.1} deg: C_D {cd:.4}, C_m {cm:+.4}\n"
-            ));
+        let mut t = match &s.body {
+            None => format!(
+                "canopy coefficients at {} angles ({:.0} s):\n",
+                s.angles, s.wall_time_s
+            ),
+            Some(b) => format!(
+                "body coefficients of `{}` at {} angles ({:.0} s):\n",
+                b.mesh, s.angles, s.wall_time_s
+            ),
+        };
+        for (i, a) in s.alpha_deg.iter().enumerate() {
+            t.push_str(&match &s.body {
+                None => format!(
+                    "  alpha {a:>6.1} deg: C_D {:.4}, C_m {:+.4}\n",
+                    s.cd[i], s.cm[i]
+                ),
+                Some(_) => format!(
+                    "  alpha {a:>6.1} deg: C_x {:.4}, C_y {:+.4}, C_m {:+.4}\n",
+                    s.cx[i], s.cy[i], s.cm[i]
+                ),
+            });
         }
-        t.push_str(&format!(
-            "dC_m/dalpha {:.3} /rad: {}",
-            s.dcm_dalpha_per_rad,
-            if s.statically_stable {
-                "statically stable"
-            } else {
-                "not statically stable"
-            }
-        ));
+        if s.dcm_dalpha_per_rad.is_finite() {
+            t.push_str(&format!(
+                "dC_m/dalpha {:.3} /rad: {}",
+                s.dcm_dalpha_per_rad,
+                if s.statically_stable {
+                    "statically stable"
+                } else {
+                    "not statically stable"
+                }
+            ));
+        } else {
+            t.push_str("dC_m/dalpha not measured (it needs 0 deg and a larger angle)");
+        }
         t
     }
 }
@@ -1068,6 +1091,18 @@ mod tests {
         assert!(lost[1].uncoupled() && !lost[2].uncoupled());
         let t = flight_table_rows(&lost, 1.84);
         assert_eq!(t.iter().map(|r| r[0]).collect::<Vec<_>>(), [0.0, 60.0]);
+        // A body's tail-first end: -180 and 180 deg are one attitude, so the odd columns
+        // vanish there too; the even one is kept.
+        let tail = [AngleResult {
+            cx: -0.7,
+            cy: 0.01,
+            cm: 0.002,
+            ..result(180.0, 0.7, 0.002)
+        }];
+        assert_eq!(
+            mirror_rows(&tail, |r| [r.cx, r.cy, r.cm], [false, true, true]),
+            [(180.0, [-0.7, 0.0, 0.0])]
+        );
     }
 
     /// Deterministic pseudo-noise, uniform in [-0.5, 0.5) (a 64-bit LCG's top bits).

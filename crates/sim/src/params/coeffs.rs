@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CoeffsParams {
-    /// Angles of attack, deg, each in [-90, 90], increasing. Default [0, 10, 20, 30, 45, 60,
+    /// Angles of attack, deg, each in [-90, 90] (with `body`: [-180, 180]), increasing. Default [0, 10, 20, 30, 45, 60,
     /// 90]: the flight table's range (a tumbling or swinging system meets large angles; the
     /// flight model mirrors negative angles and extends beyond 90 deg).
     pub alpha_deg: Vec<f64>,
@@ -109,8 +109,10 @@ impl CoeffsParams {
                 "needs at least one angle",
             ));
         }
+        // A body may fly tail first (run turned, `coeffs::body`); a canopy's table stops at 90.
+        let reach = if self.body.is_some() { 180.0 } else { 90.0 };
         for (i, a) in self.alpha_deg.iter().enumerate() {
-            check::in_range(&format!("alpha_deg[{i}]"), *a, -90.0, 90.0).map_err(w)?;
+            check::in_range(&format!("alpha_deg[{i}]"), *a, -reach, reach).map_err(w)?;
             if i > 0 && self.alpha_deg[i - 1].partial_cmp(a) != Some(std::cmp::Ordering::Less) {
                 return Err(InputError::new(
                     "coeffs.alpha_deg",

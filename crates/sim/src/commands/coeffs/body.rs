@@ -17,6 +17,14 @@
 //! - `C_y = -F_x / (q A)`, the normal force against the cross-flow velocity (which is along
 //!   +x for `alpha > 0`);
 //! - `C_m = M_y / (q A L)` about the mesh origin, positive increasing alpha.
+//!
+//! Angles beyond 90 deg (a body flying tail first, up to 180 deg): the tunnel's box has its
+//! long side behind the body along +z, so the body is run turned by half a turn about y
+//! (`R = diag(-1, 1, -1)`: mesh, travel and box together) at `alpha - 180 deg` (sign kept in
+//! [-90, 90]), where the flow again meets the side facing -z; the loads are turned back,
+//! `F = R F'` and `M = R M'` (a rotation: the moment turns as the force), so the coefficients
+//! are those of the body in the mesh's own axes at `alpha`. The body's snapshots show it as
+//! run (turned).
 
 use paradyn_canopy::{Loads, Mesh, State};
 use paradyn_core::InputError;
@@ -123,11 +131,19 @@ pub struct BodyTunnel {
     alpha_deg: f64,
     area_m2: f64,
     length_m: f64,
+    /// Run turned by half a turn about y (`|alpha| > 90 deg`, see the module docs).
+    turned: bool,
+}
+
+/// Half a turn about y: `(x, y, z) -> (-x, y, -z)`.
+fn half_turn(v: [f64; 3]) -> [f64; 3] {
+    [-v[0], v[1], -v[2]]
 }
 
 impl BodyTunnel {
     /// The body with its origin at `o_m` moving at `v_mps` (world) through still air, the
-    /// box from `fsi` (see the module docs).
+    /// box from `fsi` (see the module docs; beyond 90 deg the body and its travel are turned
+    /// by half a turn about y).
     pub fn new(
         fsi: &FsiParams,
         body: &Body,
@@ -135,6 +151,17 @@ impl BodyTunnel {
         o_m: [f64; 3],
         v_mps: [f64; 3],
     ) -> Result<Self, InputError> {
+        let turned = alpha_deg.abs() > 90.0;
+        let body = &if turned {
+            let mut b = body.clone();
+            for i in 0..b.mesh.nodes.len() {
+                b.mesh.nodes.set(i, half_turn(b.mesh.nodes.get(i)));
+            }
+            b
+        } else {
+            body.clone()
+        };
+        let v_mps = if turned { half_turn(v_mps) } else { v_mps };
         let (lo, hi) = body.extent();
         let air = crate::fsi::ambient_at(o_m[2], [0.0; 3]);
         let (fluid, _) = crate::fsi::tunnel_fluid(fsi, lo, hi, body.lateral_size_m(), o_m, air)?;
@@ -160,6 +187,7 @@ impl BodyTunnel {
             alpha_deg,
             area_m2: body.reference_area_m2,
             length_m: body.reference_length_m,
+            turned,
         };
         t.co_moving_inside();
         Ok(t)
@@ -251,6 +279,8 @@ impl BodyTunnel {
             ));
         }
         let fm = paradyn_coupling::loads::integrate_loads(&self.st, &self.loads, self.o_m);
+        // In the mesh's own axes (turned back for a body run turned, see the module docs).
+        let back = |v: [f64; 3]| if self.turned { half_turn(v) } else { v };
         let row = FsiRow {
             projected_area_m2: self.projected_area_m2(),
             max_pressure_pa: er.max_pressure_jump_pa,
@@ -260,9 +290,9 @@ impl BodyTunnel {
                 self.time_s(),
                 self.alpha_deg,
                 self.o_m,
-                self.v_mps,
+                back(self.v_mps),
                 &self.fluid.ambient(),
-                (fm.force_n, fm.moment_nm),
+                (back(fm.force_n), back(fm.moment_nm)),
                 self.area_m2,
                 self.length_m,
             )
@@ -279,13 +309,25 @@ impl BodyTunnel {
         Ok(row)
     }
 
-    /// The body's current surface as a VTK `.vtu` (triangles, part ids).
+    /// The body's current surface as a VTK `.vtu` (triangles, part ids) with the air's force
+    /// on each node of the last step, N (`air_force_n`: where the loads act).
     pub fn surface_vtu(&self) -> Result<String, crate::SimError> {
-        let mut shape = paradyn_canopy::Shape::zeros(self.st.len());
-        for i in 0..self.st.len() {
+        let n = self.st.len();
+        let (mut shape, mut force) = (
+            paradyn_canopy::Shape::zeros(n),
+            paradyn_canopy::Shape::zeros(n),
+        );
+        for i in 0..n {
             shape.set(i, self.st.pos(i));
+            force.set(i, [self.loads.fx[i], self.loads.fy[i], self.loads.fz[i]]);
         }
-        crate::snapshots::mesh_vtu("body.vtu", &self.mesh, &shape, &[], &[])
+        crate::snapshots::mesh_vtu(
+            "body.vtu",
+            &self.mesh,
+            &shape,
+            &[("air_force_n", &force)],
+            &[],
+        )
     }
 }
 
