@@ -291,6 +291,8 @@ fn the_air_inside_a_closed_body_does_not_slosh() {
         .collect();
     let (cd, sd) = (row[col("cd")], row[col("cd_std")]);
     eprintln!("payload, coarse: C_D {cd} std {sd}");
-    // The std left is the starting transient's trend (measured 0.07 C_D); sloshing is 10 C_D.
-    assert!(cd > 0.5 && sd < 0.25 * cd, "C_D {cd}, std {sd}");
+    // The std left is the starting transient's trend (measured 0.04 C_D on the finned payload,
+    // 0.07 on the finless one); sloshing is 10 C_D. The drag itself is the inviscid pressure
+    // drag, C_x 0.405 in the shipped table (10 cells across; 0.49 on this coarse grid).
+    assert!(cd > 0.3 && sd < 0.25 * cd, "C_D {cd}, std {sd}");
 }

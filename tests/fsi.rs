@@ -536,6 +536,10 @@ fn a_hybrid_drop_turns_in_the_coupled_phase_and_hands_off_continuously() {
         "flight.initial.velocity_mps=[20,0,0]",
         "--set",
         "drop.max_coupled_s=0.6",
+        // Samples as dense after the hand-off as the coupled rows before it: the payload swings
+        // at 7 rad/s (its own mode, 0.9 s period), 16 deg in the default 0.1 s.
+        "--set",
+        "flight.sample_dt_s=0.005",
     ]));
     let s = summary(&out);
     assert_eq!(s["landed"], true, "{s}");

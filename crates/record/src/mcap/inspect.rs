@@ -463,7 +463,10 @@ pub fn export_topic_csv_lenient(
     let mut rows = 0u64;
     let mut row: Vec<(String, String)> = Vec::new();
     let mut epoch = 0u64;
-    let (_, truncated) = walk(path, &bytes, |record| {
+    // A message that does not decode is damage found before its chunk's CRC was checked (the
+    // reader hands a chunk's records over as it reads them): stop there, as at a bad CRC.
+    let mut undecodable: Option<String> = None;
+    let walked = walk(path, &bytes, |record| {
         match record {
             Record::Metadata(m) if m.name == super::TIME_METADATA => {
                 epoch = epoch_of(std::iter::once((m.name.as_str(), &m.metadata)));
@@ -475,9 +478,13 @@ pub fn export_topic_csv_lenient(
                 topics.insert(ch.id, ch.topic);
             }
             Record::Message { header: mh, data } if wanted.contains(&mh.channel_id) => {
-                let value: Json = serde_json::from_slice(&data).map_err(|e| Error::NotMcap {
-                    path: path.to_path_buf(),
-                    reason: format!("message {} on `{topic}` is not JSON: {e}", mh.sequence),
+                let value: Json = serde_json::from_slice(&data).map_err(|e| {
+                    let why = format!("message {} on `{topic}` is not JSON: {e}", mh.sequence);
+                    undecodable = Some(format!("{CORRUPT}: {why}"));
+                    Error::NotMcap {
+                        path: path.to_path_buf(),
+                        reason: why,
+                    }
                 })?;
                 row.clear();
                 flatten("", &value, &mut row);
@@ -503,7 +510,12 @@ pub fn export_topic_csv_lenient(
             _ => {}
         }
         Ok(())
-    })?;
+    });
+    let truncated = match (walked, undecodable) {
+        (_, Some(why)) => Some(why),
+        (Ok((_, truncated)), None) => truncated,
+        (Err(e), None) => return Err(e),
+    };
     if wanted.is_empty() {
         let mut available: Vec<&str> = topics.values().map(String::as_str).collect();
         available.sort_unstable();

@@ -306,6 +306,43 @@ fn inspect_errors_are_clear() {
     );
 }
 
+/// A byte flipped inside a message's JSON (the chunk's CRC is checked only after its records
+/// were handed over) is damage, as a bad CRC is: the strict export fails naming it, the
+/// lenient one keeps the rows before it and reports it as corrupt.
+#[test]
+fn a_damaged_message_stops_the_csv_export_as_damage() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.mcap");
+    let mut rec = McapRecorder::create(&path).unwrap();
+    write_sample(&mut rec);
+    rec.finish().unwrap();
+    let mut bytes = std::fs::read(&path).unwrap();
+    // The 21st `/payload` message: break its JSON (the file is written uncompressed).
+    let needle = b"{\"t_s\":";
+    let at = bytes
+        .windows(needle.len())
+        .enumerate()
+        .filter(|(_, w)| *w == needle)
+        .nth(20)
+        .map(|(i, _)| i)
+        .unwrap();
+    bytes[at] = b'[';
+    let bad = dir.path().join("bad.mcap");
+    std::fs::write(&bad, &bytes).unwrap();
+    let mut out = Vec::new();
+    let e = export_topic_csv(&bad, "/payload", &mut out).unwrap_err();
+    assert!(e.to_string().contains("is not JSON"), "{e}");
+    let mut out = Vec::new();
+    let (rows, why) = export_topic_csv_lenient(&bad, "/payload", &mut out).unwrap();
+    let why = why.expect("damage reported");
+    assert!(is_corrupt(&why), "{why}");
+    assert!(rows < 100, "{rows}");
+    assert_eq!(
+        String::from_utf8(out).unwrap().lines().count() as u64,
+        rows + 1
+    );
+}
+
 #[test]
 fn csv_export_flattens_nested_fields_in_message_order() {
     let dir = tempfile::tempdir().unwrap();
