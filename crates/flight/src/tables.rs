@@ -545,8 +545,8 @@ impl PayloadTable {
 
     /// The default finned payload's coefficients from the FSI wind tunnel (`paradyn coeffs
     /// --config solver-configs/payload-coeffs.toml` on `meshes/payload.msh`;
-    /// `solver-configs/payload-fsi.csv`, `builtin:payload-fsi`), measured to 90 deg and
-    /// extended beyond by the large-angle law of the module docs.
+    /// `solver-configs/payload-fsi.csv`, `builtin:payload-fsi`), measured from nose first to
+    /// tail first (0-180 deg), so nothing is extended.
     pub fn fsi() -> Self {
         Self::parse_csv(FSI_PAYLOAD_CSV, "solver-configs/payload-fsi.csv")
             .expect("the built-in FSI payload table parses")

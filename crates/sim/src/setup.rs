@@ -22,36 +22,10 @@ pub type FlightInputs = paradyn_planning::DropCase;
 /// Read the tables and profiles named in the configuration and assemble the flight inputs.
 pub fn read_flight_inputs(loaded: &Loaded<Config>) -> Result<FlightInputs, InputError> {
     let c = &loaded.config;
-    let canopy_table = match builtin_or_file(loaded, "flight.canopy_table", &c.flight.canopy_table)?
-    {
-        Source::Builtin(name) => match CanopyTable::builtin(&name) {
-            Some(t) => t,
-            None => {
-                return Err(unknown_builtin(
-                    "flight.canopy_table",
-                    &name,
-                    &paradyn_flight::tables::CANOPY_BUILTINS,
-                ))
-            }
-        },
-        Source::File(path, text) => CanopyTable::parse_csv(&text, &path.display().to_string())?,
-    };
-    let payload_table =
-        match builtin_or_file(loaded, "flight.payload_table", &c.flight.payload_table)? {
-            Source::Builtin(name) => match PayloadTable::builtin(&name) {
-                Some(t) => t,
-                None => {
-                    return Err(unknown_builtin(
-                        "flight.payload_table",
-                        &name,
-                        &paradyn_flight::tables::PAYLOAD_BUILTINS,
-                    ))
-                }
-            },
-            Source::File(path, text) => {
-                PayloadTable::parse_csv(&text, &path.display().to_string())?
-            }
-        };
+    let canopy_table: CanopyTable =
+        read_table(loaded, "flight.canopy_table", &c.flight.canopy_table)?;
+    let payload_table: PayloadTable =
+        read_table(loaded, "flight.payload_table", &c.flight.payload_table)?;
     let wind_profile = match &c.wind.profile_table {
         None => None,
         Some(p) => match builtin_or_file(loaded, "wind.profile_table", p)? {
@@ -163,6 +137,50 @@ fn builtin_or_file(loaded: &Loaded<Config>, key: &str, value: &str) -> Result<So
     let text = std::fs::read_to_string(&path)
         .map_err(|e| InputError::new(key, format!("cannot read `{}`: {e}", path.display())))?;
     Ok(Source::File(path, text))
+}
+
+/// A coefficient table that can be named in the config: built in or a CSV file.
+trait ConfigTable: Sized {
+    /// The built-in names, the default first.
+    const BUILTINS: &'static [&'static str];
+    /// A built-in table by name.
+    fn builtin(name: &str) -> Option<Self>;
+    /// Parse CSV text; `source` names it in errors.
+    fn parse(text: &str, source: &str) -> Result<Self, InputError>;
+}
+
+impl ConfigTable for CanopyTable {
+    const BUILTINS: &'static [&'static str] = &paradyn_flight::tables::CANOPY_BUILTINS;
+    fn builtin(name: &str) -> Option<Self> {
+        CanopyTable::builtin(name)
+    }
+    fn parse(text: &str, source: &str) -> Result<Self, InputError> {
+        CanopyTable::parse_csv(text, source)
+    }
+}
+
+impl ConfigTable for PayloadTable {
+    const BUILTINS: &'static [&'static str] = &paradyn_flight::tables::PAYLOAD_BUILTINS;
+    fn builtin(name: &str) -> Option<Self> {
+        PayloadTable::builtin(name)
+    }
+    fn parse(text: &str, source: &str) -> Result<Self, InputError> {
+        PayloadTable::parse_csv(text, source)
+    }
+}
+
+/// The table named by config key `key` (`value`: `builtin:NAME` or a CSV path).
+fn read_table<T: ConfigTable>(
+    loaded: &Loaded<Config>,
+    key: &str,
+    value: &str,
+) -> Result<T, InputError> {
+    match builtin_or_file(loaded, key, value)? {
+        Source::Builtin(name) => {
+            T::builtin(&name).ok_or_else(|| unknown_builtin(key, &name, T::BUILTINS))
+        }
+        Source::File(path, text) => T::parse(&text, &path.display().to_string()),
+    }
 }
 
 fn unknown_builtin(key: &str, name: &str, known: &[&str]) -> InputError {

@@ -8,8 +8,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CoeffsParams {
-    /// Angles of attack, deg, each in [-90, 90] (with `body`: [-180, 180]), increasing. Default [0, 10, 20, 30, 45, 60,
-    /// 90]: the flight table's range (a tumbling or swinging system meets large angles; the
+    /// Angles of attack, deg, each in [-90, 90] (with `body`: [-180, 180], tail first beyond
+    /// 90), increasing. Default [0, 10, 20, 30, 45, 60, 90]: the flight table's range (a tumbling or swinging system meets large angles; the
     /// flight model mirrors negative angles and extends beyond 90 deg).
     pub alpha_deg: Vec<f64>,
     /// Speed of the system relative to the air, m/s. Default 30: the coefficients of a

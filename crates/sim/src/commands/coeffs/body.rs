@@ -152,14 +152,16 @@ impl BodyTunnel {
         v_mps: [f64; 3],
     ) -> Result<Self, InputError> {
         let turned = alpha_deg.abs() > 90.0;
-        let body = &if turned {
+        let turned_body;
+        let body = if turned {
             let mut b = body.clone();
             for i in 0..b.mesh.nodes.len() {
                 b.mesh.nodes.set(i, half_turn(b.mesh.nodes.get(i)));
             }
-            b
+            turned_body = b;
+            &turned_body
         } else {
-            body.clone()
+            body
         };
         let v_mps = if turned { half_turn(v_mps) } else { v_mps };
         let (lo, hi) = body.extent();
