@@ -347,6 +347,19 @@ fn resume(dir: &Path, quiet: bool, threads: Option<usize>, stop_after: Option<f6
     execute(command, &src, &mut host)
 }
 
+/// Write `text` and a newline to standard output; a reader that has closed the pipe
+/// (`paradyn inspect run.mcap | head -1`) has what it wanted, so a broken pipe is not an
+/// error (`println!` panics on it).
+fn print_out(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = writeln!(out, "{text}").and_then(|()| out.flush()) {
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            eprintln!("error: standard output: {e}");
+        }
+    }
+}
+
 /// Launch `command` into `host`, print its summary and map the outcome to the exit code.
 fn execute(command: &Command, src: &ConfigSource, host: &mut Terminal) -> u8 {
     let result = command.launch(src, host);
@@ -354,8 +367,11 @@ fn execute(command: &Command, src: &ConfigSource, host: &mut Terminal) -> u8 {
     match result {
         Ok(done) => {
             if !host.quiet {
-                println!("{}", done.description);
-                println!("outputs: {}", out_dir.display());
+                print_out(&format!(
+                    "{}\noutputs: {}",
+                    done.description,
+                    out_dir.display()
+                ));
             }
             0
         }
@@ -518,7 +534,7 @@ fn inspect(file: &Path, topic: Option<&str>, csv: bool, lenient: bool) -> u8 {
         }
         _ => match paradyn_record::mcap::inspect(file) {
             Ok(s) => {
-                println!("{s}");
+                print_out(&s.to_string());
                 if s.is_corrupt() && !lenient {
                     eprintln!(
                         "error: {name}: {} (--lenient accepts what could be read)",

@@ -643,8 +643,8 @@ fn out_refuses_a_previous_run_unless_forced() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("another run"));
 }
 
-/// `inspect --topic` needs `--csv` (it was silently ignored), and `inspect --csv | head` ends
-/// quietly with exit 0 when the reader closes the pipe (issue 13).
+/// `inspect --topic` needs `--csv` (it was silently ignored), and `inspect --csv | head` and
+/// `inspect | head` end quietly with exit 0 when the reader closes the pipe (issue 13).
 #[test]
 fn inspect_topic_needs_csv_and_survives_a_closed_pipe() {
     let d = tmp("inspect-pipe").join("run");
@@ -692,6 +692,21 @@ fn inspect_topic_needs_csv_and_survives_a_closed_pipe() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // The summary into a pipe whose reader has already gone (`| head -1` after its line):
+    // `true` exits at once, the summary is written half a second later (it panicked with
+    // "failed printing to stdout: Broken pipe", exit 101).
+    let rc = d.join("inspect-rc");
+    let script = format!(
+        "{{ sleep 0.5; '{}' inspect '{}' 2>'{}'; echo $? >'{}'; }} | true",
+        env!("CARGO_BIN_EXE_paradyn"),
+        mcap.display(),
+        d.join("inspect-err").display(),
+        rc.display()
+    );
+    let sh = Command::new("sh").args(["-c", &script]).output().unwrap();
+    assert!(sh.status.success());
+    assert_eq!(std::fs::read_to_string(&rc).unwrap().trim(), "0");
+    assert_eq!(std::fs::read_to_string(d.join("inspect-err")).unwrap(), "");
 }
 
 /// A run's `config.toml` replays it bit for bit from another directory, also when its
