@@ -188,6 +188,65 @@ fn tail_first_angles_are_the_body_turned_by_half_a_turn() {
     );
 }
 
+/// A rolling body (`coeffs.body.roll_rate_rad_s`): the cube (mirror-symmetric about x = 0,
+/// as its grid is) rolling at `-p` is the mirror image of the cube rolling at `p`, so its
+/// rolling moment is exactly opposite and its drag the same; the moment opposes the roll
+/// (the faces pump air: damping); and a sphere, whose surface slides along itself as it
+/// turns, pumps almost none (the inviscid air has no skin friction): its rolling moment is
+/// a small fraction of the cube's at the same rate (only its facets' small normal motion).
+#[test]
+fn a_rolling_body_is_damped_and_mirror_symmetric() {
+    let d = tmp("roll");
+    let (cube_mesh, sphere_mesh) = (d.join("cube.msh"), d.join("sphere.msh"));
+    std::fs::write(&cube_mesh, write_gmsh(&cube(0.3, [0.0; 3]))).unwrap();
+    std::fs::write(
+        &sphere_mesh,
+        write_gmsh(&paradyn_canopy::icosphere(0.18, 3)),
+    )
+    .unwrap();
+    let rolled = |name: &str, mesh: &Path, p: &str| {
+        let set = format!("coeffs.body.roll_rate_rad_s={p}");
+        coarse_body_run(
+            &d.join(name),
+            mesh,
+            "coeffs.alpha_deg=[0]",
+            &["--set", &set],
+        )
+    };
+    let (plus, minus) = (
+        rolled("plus", &cube_mesh, "40"),
+        rolled("minus", &cube_mesh, "-40"),
+    );
+    let g = |s: &serde_json::Value, k: &str| column(s, k)[0];
+    let (lp, lm) = (g(&plus, "c_roll"), g(&minus, "c_roll"));
+    eprintln!(
+        "cube rolling at +-40 rad/s: C_l {lp} / {lm}, C_x {}",
+        g(&plus, "cx")
+    );
+    assert!(lp < 0.0, "C_l {lp} at p > 0: not damped");
+    assert!((lp + lm).abs() <= 1e-9 * lp.abs(), "C_l {lp} / {lm}");
+    assert!((g(&plus, "cx") - g(&minus, "cx")).abs() <= 1e-9 * g(&plus, "cx"));
+    let rate = 40.0 * 0.3 / (2.0 * 30.0);
+    let b = &plus["body"];
+    assert_eq!(b["roll_rate_rad_s"], 40.0);
+    assert!((b["reduced_roll_rate"].as_f64().unwrap() - rate).abs() < 1e-15);
+    assert_eq!(b["roll_damping_derivative"][0].as_f64().unwrap(), lp / rate);
+    // Without a roll rate there is no damping derivative to report.
+    let still = coarse_body_run(&d.join("still"), &cube_mesh, "coeffs.alpha_deg=[0]", &[]);
+    assert!(still["body"]["roll_damping_derivative"].is_null());
+    // Still, the cube has no rolling moment but the staircase's: its face triangles'
+    // diagonals are not symmetric under a quarter turn (measured 2e-6 of the rolling value).
+    assert!(g(&still, "c_roll").abs() < 1e-4 * lp.abs(), "{still}");
+    let sphere = rolled("sphere", &sphere_mesh, "40");
+    let ls = g(&sphere, "c_roll");
+    eprintln!("sphere rolling at 40 rad/s: C_l {ls}");
+    // Measured: 0.3 % of the cube's.
+    assert!(
+        ls.abs() < 0.02 * lp.abs(),
+        "sphere C_l {ls} against the cube's {lp}"
+    );
+}
+
 fn expect_bad(set: &str, needle: &str) {
     common::expect_bad(
         &tmp(&format!("bad-{}", needle.len())),

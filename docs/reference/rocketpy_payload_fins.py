@@ -27,7 +27,8 @@ K_B(W) = 0.83). Both are printed: `barrowman` (RocketPy's sum) and `pnk`
 (the nose plus the fins alone times K_W(B) + K_B(W), the carried-over lift
 placed at the fins' centre of pressure).
 
-Prints the slopes per radian, the centre of pressure from the tip, the
+Prints the roll-damping derivative C_lp (paradyn's convention: rolling moment on
+q S d against p d / 2 V) with and without Barrowman's body interference, and the slopes per radian, the centre of pressure from the tip, the
 static margin and the moment slope about the centre of mass on q S d
 (S = pi d^2 / 4, paradyn's convention: positive increasing alpha), and the
 linear C_N (paradyn's C_y) and C_m at 5 and 10 deg.
@@ -98,4 +99,21 @@ out["pnk"] = {
 for a in (5.0, 10.0):
     out["pnk"][f"cn_{a:g}deg"] = cn_pnk * math.radians(a)
     out["pnk"][f"cm_{a:g}deg"] = cm_pnk * math.radians(a)
+
+# Roll damping (the `coeffs.body.roll_rate_rad_s` runs): RocketPy's Barrowman roll damping,
+# M = -q S d cld_omega (p d / 2 V), so paradyn's C_lp = -cld_omega; cld_omega is strip theory
+# (each fin's section lift slope at the local incidence p y / V, integrated over the span:
+# `roll_geometrical_constant` = chord ((r + s)^3 - r^3) / 3 for these rectangular fins) times
+# the roll-damping interference factor of the body (Barrowman's K_d).
+_, cld, _ = fins.roll_parameters
+cld_omega = float(cld(mach))
+k_damp = float(fins.roll_damping_interference_factor)
+out["roll"] = {
+    "cld_omega": cld_omega,
+    "c_lp": -cld_omega,
+    "roll_damping_interference_factor": k_damp,
+    "c_lp_fins_alone": -cld_omega / k_damp,
+    "strip_integral_m4": float(fins.roll_geometrical_constant),
+    "check_strip_integral_m4": chord * ((r + span) ** 3 - r**3) / 3,
+}
 print(json.dumps(out, indent=2))

@@ -34,6 +34,8 @@ paradyn_record::table_row! {
         pub aero_force_y_n: f64,
         pub aero_force_z_n: f64,
         pub moment_o_y_nm: f64,
+        pub moment_o_x_nm: f64,
+        pub moment_o_z_nm: f64,
         pub max_penetration_m: f64,
         pub max_pressure_pa: f64,
         pub coupled_points: f64,
@@ -112,6 +114,8 @@ impl FsiRow {
             aero_force_y_n: f[1],
             aero_force_z_n: f[2],
             moment_o_y_nm: m[1],
+            moment_o_x_nm: m[0],
+            moment_o_z_nm: m[2],
             ..Self::default()
         }
     }

@@ -87,6 +87,10 @@ pub struct CoeffsSummary {
     pub cx: Vec<f64>,
     /// Normal force coefficient.
     pub cy: Vec<f64>,
+    /// Rolling-moment coefficient about -z (`C_l`, on the moment's references).
+    pub c_roll: Vec<f64>,
+    /// Batch-means uncertainty of `c_roll`.
+    pub c_roll_uncertainty: Vec<f64>,
     /// The rigid body of a `coeffs.body` sweep (null for the canopy).
     pub body: Option<BodySummary>,
     /// The canopy's centre of pressure from O (the flight model's `cp_distance_m`), m: the
@@ -149,6 +153,13 @@ pub struct BodySummary {
     pub reference_area_m2: f64,
     /// Reference length, m.
     pub reference_length_m: f64,
+    /// Roll rate p about -z, rad/s.
+    pub roll_rate_rad_s: f64,
+    /// The reduced roll rate `p L / (2 V)`.
+    pub reduced_roll_rate: f64,
+    /// The roll-damping derivative at each angle, `C_l / (p L / 2 V)`: `C_lp` where `C_l`
+    /// vanishes without roll (uncanted fins); null when `p = 0`.
+    pub roll_damping_derivative: Option<Vec<f64>>,
 }
 
 /// The coefficient scenario.
@@ -262,6 +273,11 @@ pub struct AngleResult {
     pub cx: f64,
     /// Mean normal force coefficient `-F_x / (q S)` (against the cross-flow velocity).
     pub cy: f64,
+    /// Mean rolling-moment coefficient `C_l = -M_z / (q S L)` about -z (the canopy's or the
+    /// body's axis, positive right-handed about the travel at alpha = 0).
+    pub c_roll: f64,
+    /// Standard error of the mean C_l (batch means).
+    pub c_roll_uncertainty: f64,
     /// Standard deviation of C_D over the window.
     pub cd_std: f64,
     /// Standard deviation of C_m over the window.
@@ -499,6 +515,7 @@ pub fn run_angle(
         cp.average_from_s
     };
     let mut next_check = average_from + 3.0 * cp.window_s;
+    let rolling = matches!(model, Model::Body(b) if b.roll_rate_rad_s != 0.0);
     // Normal to the velocity in the plane of the angle: (cos alpha, 0, sin alpha).
     let ar = alpha_deg.to_radians();
     let lift_dir = [ar.cos(), 0.0, ar.sin()];
@@ -519,6 +536,7 @@ pub fn run_angle(
                 .cl
                 .push((f[0] * lift_dir[0] + f[2] * lift_dir[2]) / qs);
             samples.cx.push(f[2] / qs);
+            samples.roll.push(-row.moment_o_z_nm / (qs * l_ref));
             samples.cy.push(-f[0] / qs);
             samples.area.push(row.projected_area_m2);
             samples.coupled.push(row.coupled_points);
@@ -526,16 +544,20 @@ pub fn run_angle(
         if now >= next_check - 1e-12 {
             next_check += 0.25 * cp.window_s;
             let sm = &samples;
-            if is_settled(
-                &sm.t,
-                &sm.cd,
-                &sm.cm,
-                &sm.cl,
-                now,
-                average_from,
-                cp.window_s,
-                cp.settle_tolerance,
-            ) {
+            let settled_in = |y: &[f64], z: &[f64]| {
+                is_settled(
+                    &sm.t,
+                    &sm.cd,
+                    y,
+                    z,
+                    now,
+                    average_from,
+                    cp.window_s,
+                    cp.settle_tolerance,
+                )
+            };
+            // A rolling body's rolling moment must settle too.
+            if settled_in(&sm.cm, &sm.cl) && (!rolling || settled_in(&sm.roll, &sm.roll)) {
                 settled = true;
             }
         }
@@ -583,8 +605,10 @@ pub fn run_angle(
         cm_std: cm_s,
         projected_area_m2: mean(&sm.area).0,
         steps,
+        c_roll: mean(&sm.roll).0,
         cd_uncertainty: batch_means_error(&sm.t, &sm.cd, start, end + 1e-12, cp.batches),
         cm_uncertainty: batch_means_error(&sm.t, &sm.cm, start, end + 1e-12, cp.batches),
+        c_roll_uncertainty: batch_means_error(&sm.t, &sm.roll, start, end + 1e-12, cp.batches),
         cd_drift: drift_at(&sm.t, &sm.cd, end, average_from, cp.window_s),
         cm_drift: drift_at(&sm.t, &sm.cm, end, average_from, cp.window_s),
         settled,
@@ -603,6 +627,8 @@ struct Samples {
     cm: Vec<f64>,
     cx: Vec<f64>,
     cy: Vec<f64>,
+    /// Rolling-moment coefficient about -z.
+    roll: Vec<f64>,
     area: Vec<f64>,
     coupled: Vec<f64>,
 }
@@ -870,6 +896,8 @@ impl Scenario for CoeffsScenario {
             "window_start_s",
             "window_end_s",
             "min_coupled_points",
+            "c_roll",
+            "c_roll_uncertainty",
         ];
         let mut csv = CsvWriter::create(ctx.path("coefficients.csv"), &cols)?;
         for r in &results {
@@ -892,6 +920,8 @@ impl Scenario for CoeffsScenario {
                 r.window_start_s,
                 r.window_end_s,
                 r.min_coupled_points,
+                r.c_roll,
+                r.c_roll_uncertainty,
             ])?;
         }
         csv.finish()?;
@@ -949,11 +979,20 @@ impl Scenario for CoeffsScenario {
             cl: col(&|r| r.cl),
             cx: col(&|r| r.cx),
             cy: col(&|r| r.cy),
-            body: body.map(|b| BodySummary {
-                mesh: b.source.clone(),
-                triangles: b.mesh.triangles.len(),
-                reference_area_m2: b.reference_area_m2,
-                reference_length_m: b.reference_length_m,
+            c_roll: col(&|r| r.c_roll),
+            c_roll_uncertainty: col(&|r| r.c_roll_uncertainty),
+            body: body.map(|b| {
+                let rate = b.roll_rate_rad_s * b.reference_length_m / (2.0 * cp.speed_mps);
+                BodySummary {
+                    mesh: b.source.clone(),
+                    triangles: b.mesh.triangles.len(),
+                    reference_area_m2: b.reference_area_m2,
+                    reference_length_m: b.reference_length_m,
+                    roll_rate_rad_s: b.roll_rate_rad_s,
+                    reduced_roll_rate: rate,
+                    roll_damping_derivative: (rate != 0.0)
+                        .then(|| results.iter().map(|r| r.c_roll / rate).collect()),
+                }
             }),
             canopy_cp_distance_m: body
                 .is_none()
@@ -1009,11 +1048,29 @@ impl Scenario for CoeffsScenario {
                     "  alpha {a:>6.1} deg: C_D {:.4}, C_m {:+.4}\n",
                     s.cd[i], s.cm[i]
                 ),
+                Some(b) if b.roll_rate_rad_s != 0.0 => format!(
+                    "  alpha {a:>6.1} deg: C_x {:.4}, C_y {:+.4}, C_m {:+.4}, C_l {:+.4} +- {:.4}\n",
+                    s.cx[i], s.cy[i], s.cm[i], s.c_roll[i], s.c_roll_uncertainty[i]
+                ),
                 Some(_) => format!(
                     "  alpha {a:>6.1} deg: C_x {:.4}, C_y {:+.4}, C_m {:+.4}\n",
                     s.cx[i], s.cy[i], s.cm[i]
                 ),
             });
+        }
+        if let Some(b) = &s.body {
+            if let Some(d) = &b.roll_damping_derivative {
+                t.push_str(&format!(
+                    "rolling at {} rad/s (p L / 2 V = {:.4}): C_l / (p L / 2 V) = {} \
+                     (the roll-damping derivative C_lp where C_l vanishes without roll)\n",
+                    num(b.roll_rate_rad_s),
+                    b.reduced_roll_rate,
+                    d.iter()
+                        .map(|x| format!("{x:.3}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ));
+            }
         }
         if s.dcm_dalpha_per_rad.is_finite() {
             t.push_str(&format!(

@@ -203,6 +203,14 @@ pub struct BodyParams {
     pub reference_area_m2: f64,
     /// Reference length of the moment coefficient, m (e.g. a payload's diameter). Required.
     pub reference_length_m: f64,
+    /// Roll rate p of the body about the mesh's z axis through its origin (the axis the box
+    /// is laid along), rad/s, positive right-handed about the direction of travel at
+    /// `alpha = 0` (-z): the flight model's roll rate about the payload's x axis. The body
+    /// turns rigidly at this rate through the run and the rolling moment's coefficient
+    /// `C_l` with it gives the roll-damping derivative `C_lp = C_l / (p L / 2 V)` (where `C_l`
+    /// at `p = 0` vanishes: fins without cant). Default 0.
+    #[serde(default)]
+    pub roll_rate_rad_s: f64,
 }
 
 impl BodyParams {
@@ -211,6 +219,7 @@ impl BodyParams {
         let w = |e: InputError| e.within("body").within("coeffs");
         check::in_range("reference_area_m2", self.reference_area_m2, 1e-8, 1e6).map_err(w)?;
         check::in_range("reference_length_m", self.reference_length_m, 1e-4, 1e3).map_err(w)?;
+        check::in_range("roll_rate_rad_s", self.roll_rate_rad_s, -1e4, 1e4).map_err(w)?;
         Ok(())
     }
 }

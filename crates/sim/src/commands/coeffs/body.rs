@@ -18,6 +18,13 @@
 //!   +x for `alpha > 0`);
 //! - `C_m = M_y / (q A L)` about the mesh origin, positive increasing alpha.
 //!
+//! With `coeffs.body.roll_rate_rad_s = p` the body turns rigidly about the mesh's z axis
+//! through its origin at `p` about -z (the direction of travel at `alpha = 0`: the flight
+//! model's payload x axis), each node moving at `v + omega x r`; the embedded walls see the
+//! surface's normal velocity relative to the grid, so a fin pumps air and a surface of
+//! revolution turning about its axis pumps none (the inviscid fluid has no skin friction).
+//! The rolling moment's coefficient is `C_l = -M_z / (q A L)` (about -z, the same axis).
+//!
 //! Angles beyond 90 deg (a body flying tail first, up to 180 deg): the tunnel's box has its
 //! long side behind the body along +z, so the body is run turned by half a turn about y
 //! (`R = diag(-1, 1, -1)`: mesh, travel and box together) at `alpha - 180 deg` (sign kept in
@@ -45,6 +52,8 @@ pub struct Body {
     pub reference_area_m2: f64,
     /// Reference length, m.
     pub reference_length_m: f64,
+    /// Roll rate about the mesh's -z axis through its origin, rad/s (`coeffs.body`).
+    pub roll_rate_rad_s: f64,
 }
 
 impl Body {
@@ -89,6 +98,7 @@ impl Body {
             source,
             reference_area_m2: p.reference_area_m2,
             reference_length_m: p.reference_length_m,
+            roll_rate_rad_s: p.roll_rate_rad_s,
         })
     }
 
@@ -133,6 +143,11 @@ pub struct BodyTunnel {
     length_m: f64,
     /// Run turned by half a turn about y (`|alpha| > 90 deg`, see the module docs).
     turned: bool,
+    /// The nodes from the origin at t = 0 (as run: turned or not).
+    rest: Vec<[f64; 3]>,
+    /// The body's angular velocity about world z as run, rad/s (the roll rate about -z in
+    /// the mesh's axes; half a turn about y reverses it).
+    spin_z: f64,
 }
 
 /// Half a turn about y: `(x, y, z) -> (-x, y, -z)`.
@@ -167,15 +182,13 @@ impl BodyTunnel {
         let (lo, hi) = body.extent();
         let air = crate::fsi::ambient_at(o_m[2], [0.0; 3]);
         let (fluid, _) = crate::fsi::tunnel_fluid(fsi, lo, hi, body.lateral_size_m(), o_m, air)?;
-        let mut st = State::at_rest(&body.mesh.nodes);
-        for i in 0..st.len() {
-            st.x[i] += o_m[0];
-            st.y[i] += o_m[1];
-            st.z[i] += o_m[2];
-            st.vx[i] = v_mps[0];
-            st.vy[i] = v_mps[1];
-            st.vz[i] = v_mps[2];
-        }
+        let st = State::at_rest(&body.mesh.nodes);
+        let rest = (0..st.len()).map(|i| st.pos(i)).collect();
+        let spin_z = if turned {
+            body.roll_rate_rad_s
+        } else {
+            -body.roll_rate_rad_s
+        };
         let n = st.len();
         let mut t = Self {
             fluid,
@@ -190,9 +203,30 @@ impl BodyTunnel {
             area_m2: body.reference_area_m2,
             length_m: body.reference_length_m,
             turned,
+            rest,
+            spin_z,
         };
+        t.place();
         t.co_moving_inside();
         Ok(t)
+    }
+
+    /// The nodes' positions and velocities at the current time: the rest shape turned by
+    /// `spin_z t` about the z axis through O, moving with O at `v` (exact rotation, no
+    /// accumulated drift); velocity `v + omega x r`.
+    fn place(&mut self) {
+        let th = self.spin_z * self.time_s();
+        let (sn, cs) = th.sin_cos();
+        let (o, v, w) = (self.o_m, self.v_mps, self.spin_z);
+        for (i, p) in self.rest.iter().enumerate() {
+            let r = [cs * p[0] - sn * p[1], sn * p[0] + cs * p[1], p[2]];
+            self.st.x[i] = o[0] + r[0];
+            self.st.y[i] = o[1] + r[1];
+            self.st.z[i] = o[2] + r[2];
+            self.st.vx[i] = v[0] - w * r[1];
+            self.st.vy[i] = v[1] + w * r[0];
+            self.st.vz[i] = v[2];
+        }
     }
 
     /// Block the fluid faces the surface crosses, the walls moving with the body.
@@ -300,14 +334,10 @@ impl BodyTunnel {
             )
         };
         let dt = fr.dt_s;
-        for i in 0..self.st.len() {
-            self.st.x[i] += self.v_mps[0] * dt;
-            self.st.y[i] += self.v_mps[1] * dt;
-            self.st.z[i] += self.v_mps[2] * dt;
-        }
         for d in 0..3 {
             self.o_m[d] += self.v_mps[d] * dt;
         }
+        self.place();
         Ok(row)
     }
 
