@@ -46,11 +46,24 @@
 //! `rho c = 420` kg/m^2 s: any fluid step above 0.1 ms).
 //!
 //! # Cells swept by the membrane
-//! When the membrane moves across a cell centre, the faces blocked change and that cell
-//! changes side with the state it had. It is not refilled from its new neighbours (the
-//! issue's design): with the grid following the system the canopy moves little relative to
-//! the grid in steady coefficients, and the swept cells' error is first order and
-//! conservative. Listed in docs/fsi.md as a limitation.
+//! When the membrane moves across a cell centre, the blocked face on that dual-edge line
+//! moves from one side of the cell to the other and the cell changes side with the state it
+//! had ([`SweptCells::Keep`]): the other side's air, which then belongs to
+//! this side (a pulse where the sides' pressures differ: a loaded fin rolling through the
+//! grid; a leak for a closed body moving through the grid). The wall fluxes carry no mass through an impermeable face (the face does not move; the
+//! wall's transport is in the choice of blocked faces), so while the wall sits on a face the
+//! cell ahead of it is drained (the air moves on, none comes through the face) and the cell
+//! behind fills up (the air follows, none leaves): after a cell of travel the swept cell
+//! holds what is left of the other side's air and its new neighbour the air that should
+//! have filled it. [`SweptCells::Refill`] (the default) puts each back where it belongs: the swept cell's
+//! content goes to the cell across the new wall on its old side, and the swept cell shares
+//! its new neighbour's content with it (both at the pair's mean density, volume-weighted).
+//! Every move is between cells of one side, so each side's mass, momentum and energy are
+//! conserved exactly (tested: a pressurised sphere moving through the grid holds its air;
+//! momentum and the loads' balance are exact as without refill). A cell is
+//! swept when a face blocked now was open in the previous [`Embedded::block`] and the face
+//! next to it along the same line, blocked then, is open now (the membrane moved one cell
+//! along that axis); a cell found on several axes is refilled once, from the first.
 //!
 //! # Determinism
 //! Triangles are rasterised in parallel, each into its own list; the lists are concatenated
@@ -88,6 +101,63 @@ impl Crossing {
     }
 }
 
+/// What happens to a cell whose centre the membrane crossed since the last
+/// [`Embedded::block`] (see the module docs, "Cells swept by the membrane").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SweptCells {
+    /// The cell keeps its state (the other side's air; the method before 2026-12-24).
+    Keep,
+    /// The default. The swept cell's content goes back to its old side and it shares its new neighbour's:
+    /// each side keeps its mass, momentum and energy.
+    #[default]
+    Refill,
+}
+
+/// A blocked face as a sort key: axis, then its left cell (k, j, i).
+pub type FaceKey = (u8, u32, u32, u32);
+
+/// The cells swept between the faces blocked before (`prev`) and now (`now`, both sorted):
+/// `(swept, new, old)` flat indices: the swept cell, its neighbour along the sweep on its new
+/// side and the one across the new wall on its old side; one entry per swept cell, from the
+/// first axis that found it.
+fn swept_cells(grid: &Grid, prev: &[FaceKey], now: &[FaceKey]) -> Vec<[usize; 3]> {
+    let dims = grid.dims();
+    let has = |v: &[FaceKey], f: FaceKey| v.binary_search(&f).is_ok();
+    let cell = |l: [u32; 3]| grid.idx(l[0] as usize, l[1] as usize, l[2] as usize);
+    let mut out: Vec<[usize; 3]> = Vec::new();
+    for &f in now {
+        if has(prev, f) {
+            continue;
+        }
+        let d = f.0 as usize;
+        let left = [f.3, f.2, f.1];
+        let key = |l: [u32; 3]| (f.0, l[2], l[1], l[0]);
+        let at = |i: u32| {
+            let mut l = left;
+            l[d] = i;
+            l
+        };
+        let i = left[d];
+        // Moved up along d: the wall was between i - 1 and i, now between i and i + 1; cell
+        // i is swept to the lower side, where i - 1 is.
+        if i >= 1 && has(prev, key(at(i - 1))) && !has(now, key(at(i - 1))) {
+            out.push([cell(left), cell(at(i - 1)), cell(at(i + 1))]);
+        } else if (i as usize) + 2 < dims[d]
+            && has(prev, key(at(i + 1)))
+            && !has(now, key(at(i + 1)))
+        {
+            // Moved down: from between i + 1 and i + 2 to between i and i + 1; cell i + 1 is
+            // swept to the upper side, where i + 2 is.
+            out.push([cell(at(i + 1)), cell(at(i + 2)), cell(left)]);
+        }
+    }
+    // Stable: the first axis that found a cell wins.
+    out.sort_by_key(|x| x[0]);
+    out.dedup_by_key(|x| x[0]);
+    out
+}
+
 /// What one embedded coupling call did.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct EmbeddedReport {
@@ -103,6 +173,9 @@ pub struct EmbeddedReport {
     pub max_pressure_jump_pa: f64,
     /// Largest seepage speed through a wall face, m/s.
     pub max_seepage_mps: f64,
+    /// Cells refilled by the last block ([`SweptCells::Refill`]).
+    #[serde(default)]
+    pub refilled: usize,
 }
 
 /// The embedded coupling: the crossings of the last [`Embedded::block`] and workspace.
@@ -118,6 +191,10 @@ pub struct Embedded {
     /// The walls' resistance as a fraction of the fabric's, while a hand-over from another
     /// coupling ramps them in ([`Embedded::set_ramp`]); none: the fabric's own.
     ramp: Option<f64>,
+    /// Swept cells' treatment.
+    swept: SweptCells,
+    /// The faces blocked by the last block, sorted (for [`SweptCells::Refill`]).
+    prev_faces: Vec<FaceKey>,
 }
 
 /// Canonical edge function of the edge `(p, q)` (`p` the lower node index) at `c`, in the
@@ -242,6 +319,24 @@ impl Embedded {
         self.ramp = s.filter(|&s| s < 1.0).map(|s| s.max(1e-6));
     }
 
+    /// How cells swept by the membrane are treated from the next [`Embedded::block`] on.
+    pub fn set_swept_cells(&mut self, s: SweptCells) {
+        self.swept = s;
+        self.prev_faces.clear();
+    }
+
+    /// The faces blocked by the last [`Embedded::block`] (sorted; kept only with
+    /// [`SweptCells::Refill`]): part of a coupled run's dynamic state, since the next block
+    /// finds the swept cells against them.
+    pub fn blocked_faces(&self) -> &[FaceKey] {
+        &self.prev_faces
+    }
+
+    /// Continue from [`Embedded::blocked_faces`] of a checkpoint.
+    pub fn set_blocked_faces(&mut self, faces: Vec<FaceKey>) {
+        self.prev_faces = faces;
+    }
+
     /// The fabric law.
     pub fn law(&self) -> Option<Law> {
         self.law
@@ -345,6 +440,37 @@ impl Embedded {
             self.groups.push((s as u32, e as u32));
             s = e;
         }
+        let mut refilled = 0;
+        if self.swept == SweptCells::Refill {
+            // The walls are in face order (the crossings were sorted by face).
+            let now: Vec<FaceKey> = self
+                .walls
+                .iter()
+                .map(|w| (w.axis, w.left[2], w.left[1], w.left[0]))
+                .collect();
+            if !self.prev_faces.is_empty() {
+                let grid = fluid.grid().clone();
+                let swept = swept_cells(&grid, &self.prev_faces, &now);
+                refilled = swept.len();
+                let vol = |c: usize| {
+                    let [i, j, k] = grid.ijk(c);
+                    grid.volume(i, j, k)
+                };
+                let st = fluid.state_mut();
+                // One cell after another (in cell order: deterministic); each move conserves
+                // mass, momentum and energy on each side.
+                for &[c, new, old] in &swept {
+                    let (vc, vn, vo) = (vol(c), vol(new), vol(old));
+                    for uv in st.u.iter_mut() {
+                        uv[old] += uv[c] * vc / vo;
+                        let shared = uv[new] * vn / (vn + vc);
+                        uv[new] = shared;
+                        uv[c] = shared;
+                    }
+                }
+            }
+            self.prev_faces = now;
+        }
         // Only interior faces are rasterised (crossings beyond the outer centres are skipped).
         let dropped = fluid.set_walls(&self.walls);
         assert_eq!(
@@ -355,6 +481,7 @@ impl Embedded {
             walls: self.walls.len(),
             crossings: self.crossings.len(),
             non_finite: nf,
+            refilled,
             ..EmbeddedReport::default()
         };
     }

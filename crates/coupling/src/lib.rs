@@ -48,7 +48,7 @@ pub mod loads;
 pub mod penalty;
 pub mod porosity;
 
-pub use embedded::{Embedded, EmbeddedReport};
+pub use embedded::{Embedded, EmbeddedReport, SweptCells};
 pub use loads::{coefficients, integrate, integrate_loads, Coefficients, ForceMoment, Reference};
 pub use penalty::{
     penalty_pressure, CouplingReport, Deposit, Method, NodeGeometry, Params, Penalty, Points,

@@ -455,6 +455,73 @@ fn closed_sphere_holds_its_air() {
     assert!(((m1 - m0) / m0).abs() < 1e-6, "{m0} -> {m1}");
 }
 
+/// A closed impermeable sphere holding air at 1.3 times the outside pressure, moving at
+/// 10 m/s obliquely through a grid at rest (four cells in 600 steps; the issue's ladder: the
+/// mass inside constant to 1e-6). The mass is that of the cells the walls enclose
+/// ([`Fluid::enclosed_cells`], whose number changes as the staircase moves). With the swept
+/// cells refilled (the default) it is constant to round-off; kept as they are (the method
+/// before 2026-12-24), each swept cell changes side with the other side's air and the
+/// sphere leaks (measured -5.7 %).
+#[test]
+fn a_sphere_moving_through_the_grid_holds_its_air() {
+    let run = |swept: paradyn_coupling::SweptCells| {
+        let fp = paradyn_fluid::Params {
+            cells: Cells::Each([20, 20, 20]),
+            length_m: Some([1.0; 3]),
+            ..paradyn_fluid::Params::default()
+        };
+        let mut fl = Fluid::new(&fp, Ambient::still(RHO, 1e5), [0.0; 3]).unwrap();
+        let mesh = icosphere(0.31, 3);
+        let c0 = [0.013, -0.021, 0.007];
+        for &c in &inside_cells(fl.grid(), &mesh, c0) {
+            fl.state_mut()
+                .set_prim(c, [1.3 * RHO, 0.0, 0.0, 0.0, 1.3e5]);
+        }
+        let v = [6.0, -4.0, 7.0];
+        let mut mem = Membrane::new(&mesh, moving(&mesh, c0, |_| v), None);
+        mem.emb.set_swept_cells(swept);
+        let enclosed = |fl: &Fluid| -> f64 {
+            let g = fl.grid();
+            fl.enclosed_cells()
+                .iter()
+                .map(|&c| {
+                    let [i, j, k] = g.ijk(c);
+                    fl.state().prim(c)[0] * g.volume(i, j, k)
+                })
+                .sum()
+        };
+        let (mut t, mut refilled, mut m0, mut worst) = (0.0, 0, 0.0, 0.0f64);
+        for step in 0..600 {
+            let (r, er) = mem.step(&mut fl, [0.0; 3], None);
+            // The walls of this step enclose the sphere's cells.
+            let m = enclosed(&fl);
+            if step == 0 {
+                m0 = m;
+            }
+            worst = worst.max((m / m0 - 1.0).abs());
+            refilled += er.refilled;
+            mem.translate(v, r.dt_s);
+            t += r.dt_s;
+        }
+        eprintln!(
+            "{swept:?}: {:.2} cells of travel, {refilled} cells refilled, mass inside {m0:.6} kg, \
+             largest relative change {worst:.2e}",
+            (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() * t / 0.05
+        );
+        assert!(t * 10.0 > 3.0 * 0.05, "the sphere crosses cells");
+        (worst, refilled)
+    };
+    let (kept, n_kept) = run(paradyn_coupling::SweptCells::Keep);
+    let (refilled, n) = run(paradyn_coupling::SweptCells::Refill);
+    assert_eq!(n_kept, 0);
+    assert!(n > 500, "{n} cells refilled");
+    assert!(
+        refilled < 1e-12,
+        "refilled: mass inside changed by {refilled:e}"
+    );
+    assert!(kept > 1e-2, "kept: the leak the refill removes, {kept:e}");
+}
+
 /// In a periodic box the air's momentum change is exactly the opposite of the impulse the
 /// membrane received, for a sphere moving through the grid, with either method.
 #[test]

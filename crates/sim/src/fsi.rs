@@ -382,6 +382,8 @@ pub struct FsiSnapshot {
     payload: Option<(paradyn_core::UnitQuat, Vec3)>,
     /// When the penalty coupling handed over to the embedded one, s.
     handover_t_s: Option<f64>,
+    /// The faces the embedded coupling blocked last (its swept cells are found against them).
+    embedded_faces: Vec<paradyn_coupling::embedded::FaceKey>,
 }
 
 impl FsiSystem {
@@ -397,6 +399,7 @@ impl FsiSystem {
             started: self.started,
             payload: self.payload_body.as_ref().map(|b| (b.q, b.omega_b)),
             handover_t_s: self.handover_t_s,
+            embedded_faces: self.embedded.blocked_faces().to_vec(),
         }
     }
 
@@ -425,6 +428,7 @@ impl FsiSystem {
         self.v_o_mps = s.v_o_mps;
         self.started = s.started;
         self.handover_t_s = s.handover_t_s;
+        self.embedded.set_blocked_faces(s.embedded_faces);
         if let (Some(b), Some((q, w))) = (self.payload_body.as_mut(), s.payload) {
             b.q = q;
             b.omega_b = w;
@@ -470,7 +474,8 @@ impl FsiSystem {
         let n = structure.nodes();
         let penalty = Penalty::new(fsi.coupling, n)?;
         let cp = fsi.coupling;
-        let embedded = Embedded::new(cp.porosity.law(cp.air_viscosity_pa_s, ambient.rho));
+        let mut embedded = Embedded::new(cp.porosity.law(cp.air_viscosity_pa_s, ambient.rho));
+        embedded.set_swept_cells(cp.swept_cells.unwrap_or_default());
         let loads = Loads::zeros(&structure);
         let ws = structure.workspace();
         let pt = &inputs.payload_table;

@@ -195,7 +195,11 @@ impl BodyTunnel {
             mesh: body.mesh.clone(),
             st,
             geom: NodeGeometry::new(n),
-            emb: Embedded::new(None),
+            emb: {
+                let mut e = Embedded::new(None);
+                e.set_swept_cells(fsi.coupling.swept_cells.unwrap_or_default());
+                e
+            },
             loads: Loads::sized(n, 0),
             o_m,
             v_mps,
