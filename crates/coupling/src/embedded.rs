@@ -48,19 +48,28 @@
 //! # Cells swept by the membrane
 //! When the membrane moves across a cell centre, the blocked face on that dual-edge line
 //! moves from one side of the cell to the other and the cell changes side with the state it
-//! had ([`SweptCells::Keep`]): the other side's air, which then belongs to
+//! had ([`SweptCells::Keep`], the default): the other side's air, which then belongs to
 //! this side (a pulse where the sides' pressures differ: a loaded fin rolling through the
 //! grid; a leak for a closed body moving through the grid). The wall fluxes carry no mass through an impermeable face (the face does not move; the
 //! wall's transport is in the choice of blocked faces), so while the wall sits on a face the
 //! cell ahead of it is drained (the air moves on, none comes through the face) and the cell
 //! behind fills up (the air follows, none leaves): after a cell of travel the swept cell
 //! holds what is left of the other side's air and its new neighbour the air that should
-//! have filled it. [`SweptCells::Refill`] (the default) puts each back where it belongs: the swept cell's
+//! have filled it. [`SweptCells::Refill`] puts each back where it belongs: the swept cell's
 //! content goes to the cell across the new wall on its old side, and the swept cell shares
 //! its new neighbour's content with it (both at the pair's mean density, volume-weighted).
 //! Every move is between cells of one side, so each side's mass, momentum and energy are
-//! conserved exactly (tested: a pressurised sphere moving through the grid holds its air;
-//! momentum and the loads' balance are exact as without refill). A cell is
+//! conserved exactly (tested: a pressurised sphere moving through the grid holds its air to
+//! round-off, where kept cells leak 6 % over four cells of travel; the loads' momentum
+//! balance stays exact). But the moves are whole cells at once: where the other side's air
+//! was not drained (a surface in a cross flow, whose stream refills the cell ahead of it),
+//! the cell across the new wall doubles its content and the new pair halves theirs, a
+//! pressure pulse of the order of the pressure itself where keeping the cell leaves one of
+//! the order of the jump across the surface. Measured: inside the moving sphere the pressure
+//! scatters by 5.9 kPa (0.9 kPa kept); on the finned payload rolling at 20 rad/s the rolling
+//! moment's scatter grows from 0.2 to 12 in C_l. Hence `Keep` by default and `Refill` only
+//! for a closed body moving through the grid whose enclosed air matters more than the
+//! local smoothness. A cell is
 //! swept when a face blocked now was open in the previous [`Embedded::block`] and the face
 //! next to it along the same line, blocked then, is open now (the membrane moved one cell
 //! along that axis); a cell found on several axes is refilled once, from the first.
@@ -106,11 +115,11 @@ impl Crossing {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SweptCells {
-    /// The cell keeps its state (the other side's air; the method before 2026-12-24).
-    Keep,
-    /// The default. The swept cell's content goes back to its old side and it shares its new neighbour's:
-    /// each side keeps its mass, momentum and energy.
+    /// The default: the cell keeps its state (the other side's air).
     #[default]
+    Keep,
+    /// The swept cell's content goes back to its old side and it shares its new neighbour's:
+    /// each side keeps its mass, momentum and energy (with local pulses, see the module docs).
     Refill,
 }
 

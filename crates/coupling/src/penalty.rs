@@ -160,10 +160,11 @@ pub struct Params {
     pub air_viscosity_pa_s: f64,
     /// How the fluid is sampled and the reaction forces spread over the cells. Default `cell`.
     pub deposit: Deposit,
-    /// The embedded coupling's cells swept by the moving membrane: `refill` (default: the
-    /// swept cell's air goes back to its old side and it shares its new neighbour's, each
-    /// side's mass conserved exactly) or `keep` (the cell keeps the other side's air, the
-    /// method before 2026-12-24); [`crate::embedded`], "Cells swept by the membrane".
+    /// The embedded coupling's cells swept by the moving membrane: `keep` (default: the cell
+    /// keeps the other side's air) or `refill` (the swept cell's air goes back to its old
+    /// side and it shares its new neighbour's: each side's mass conserved exactly, with
+    /// pressure pulses of the order of the pressure); [`crate::embedded`], "Cells swept by
+    /// the membrane".
     #[serde(skip_serializing_if = "Option::is_none")]
     pub swept_cells: Option<crate::embedded::SweptCells>,
 }

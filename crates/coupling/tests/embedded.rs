@@ -459,9 +459,10 @@ fn closed_sphere_holds_its_air() {
 /// 10 m/s obliquely through a grid at rest (four cells in 600 steps; the issue's ladder: the
 /// mass inside constant to 1e-6). The mass is that of the cells the walls enclose
 /// ([`Fluid::enclosed_cells`], whose number changes as the staircase moves). With the swept
-/// cells refilled (the default) it is constant to round-off; kept as they are (the method
-/// before 2026-12-24), each swept cell changes side with the other side's air and the
-/// sphere leaks (measured -5.7 %).
+/// cells refilled (`SweptCells::Refill`) it is constant to round-off; kept as they are (the
+/// default), each swept cell changes side with the other side's air and the sphere leaks
+/// (measured 6.4 %; the refill's price, a pressure scatter inside of 5.9 kPa against 0.9,
+/// is printed).
 #[test]
 fn a_sphere_moving_through_the_grid_holds_its_air() {
     let run = |swept: paradyn_coupling::SweptCells| {
@@ -503,6 +504,12 @@ fn a_sphere_moving_through_the_grid_holds_its_air() {
             mem.translate(v, r.dt_s);
             t += r.dt_s;
         }
+        // The price of the refill's whole-cell moves: the pressure's scatter inside.
+        let inside = fl.enclosed_cells();
+        let ps: Vec<f64> = inside.iter().map(|&c| fl.state().prim(c)[4]).collect();
+        let pm = ps.iter().sum::<f64>() / ps.len() as f64;
+        let sd = (ps.iter().map(|p| (p - pm) * (p - pm)).sum::<f64>() / ps.len() as f64).sqrt();
+        eprintln!("{swept:?}: pressure inside {pm:.0} Pa, scatter {sd:.0} Pa");
         eprintln!(
             "{swept:?}: {:.2} cells of travel, {refilled} cells refilled, mass inside {m0:.6} kg, \
              largest relative change {worst:.2e}",
@@ -523,10 +530,11 @@ fn a_sphere_moving_through_the_grid_holds_its_air() {
 }
 
 /// In a periodic box the air's momentum change is exactly the opposite of the impulse the
-/// membrane received, for a sphere moving through the grid, with either method.
+/// membrane received, for a sphere moving through the grid, with either method (and the
+/// embedded one with its swept cells refilled: the refill moves air within each side).
 #[test]
 fn both_methods_conserve_momentum() {
-    for method in ["embedded", "penalty"] {
+    for method in ["embedded", "embedded-refill", "penalty"] {
         let fp = paradyn_fluid::Params {
             cells: Cells::Each([16, 16, 16]),
             length_m: Some([1.0; 3]),
@@ -537,6 +545,10 @@ fn both_methods_conserve_momentum() {
         let mesh = icosphere(0.2, 2);
         let v = [12.0, -4.0, 3.0];
         let mut mem = Membrane::new(&mesh, moving(&mesh, [0.0; 3], |_| v), None);
+        if method == "embedded-refill" {
+            mem.emb
+                .set_swept_cells(paradyn_coupling::SweptCells::Refill);
+        }
         let np = mem.st.len();
         let mut pen = Penalty::new(
             Params {
@@ -552,7 +564,7 @@ fn both_methods_conserve_momentum() {
         // A fixed step: the penalty's forces go into the next fluid step.
         let dt = 0.5 * fl.stable_dt([0.0; 3]);
         for _ in 0..60 {
-            if method == "embedded" {
+            if method != "penalty" {
                 let (_, er) = mem.step(&mut fl, [0.0; 3], Some(dt));
                 for d in 0..3 {
                     impulse[d] += er.force_on_structure_n[d] * dt;
