@@ -67,7 +67,7 @@
 //! pressure pulse of the order of the pressure itself where keeping the cell leaves one of
 //! the order of the jump across the surface. Measured: inside the moving sphere the pressure
 //! scatters by 5.9 kPa (0.9 kPa kept); on the finned payload rolling at 20 rad/s the rolling
-//! moment's scatter grows from 0.2 to 12 in C_l. Hence `Keep` by default and `Refill` only
+//! moment's scatter grows from 0.16 to 12 in C_l. Hence `Keep` by default and `Refill` only
 //! for a closed body moving through the grid whose enclosed air matters more than the
 //! local smoothness. A cell is
 //! swept when a face blocked now was open in the previous [`Embedded::block`] and the face
