@@ -408,10 +408,10 @@ fn inside_cells(
     out
 }
 
-/// A closed impermeable sphere holding air at 1.3 times the outside pressure, carried with
-/// the grid (which moves obliquely through still air): the air inside stays inside.
-#[test]
-fn closed_sphere_holds_its_air() {
+/// A 1 m box of 20^3 cells at rest with a closed sphere (r = 0.31 m, 1,280 triangles)
+/// centred at `c0` holding air at 1.3 times the outside pressure: the fluid, the mesh and
+/// the cells inside.
+fn pressurised_sphere(c0: [f64; 3]) -> (Fluid, paradyn_canopy::Mesh, Vec<usize>) {
     let fp = paradyn_fluid::Params {
         cells: Cells::Each([20, 20, 20]),
         length_m: Some([1.0; 3]),
@@ -419,17 +419,21 @@ fn closed_sphere_holds_its_air() {
     };
     let mut fl = Fluid::new(&fp, Ambient::still(RHO, 1e5), [0.0; 3]).unwrap();
     let mesh = icosphere(0.31, 3);
-    let c0 = [0.013, -0.021, 0.007];
     let inside = inside_cells(fl.grid(), &mesh, c0);
-    assert!(inside.len() > 400, "{} cells inside", inside.len());
-    {
-        let g = fl.grid().clone();
-        let st = fl.state_mut();
-        for &c in &inside {
-            st.set_prim(c, [1.3 * RHO, 0.0, 0.0, 0.0, 1.3e5]);
-        }
-        let _ = g;
+    for &c in &inside {
+        fl.state_mut()
+            .set_prim(c, [1.3 * RHO, 0.0, 0.0, 0.0, 1.3e5]);
     }
+    (fl, mesh, inside)
+}
+
+/// A closed impermeable sphere holding air at 1.3 times the outside pressure, carried with
+/// the grid (which moves obliquely through still air): the air inside stays inside.
+#[test]
+fn closed_sphere_holds_its_air() {
+    let c0 = [0.013, -0.021, 0.007];
+    let (mut fl, mesh, inside) = pressurised_sphere(c0);
+    assert!(inside.len() > 400, "{} cells inside", inside.len());
     let w = [3.0, -2.0, 5.0];
     let mut mem = Membrane::new(&mesh, moving(&mesh, c0, |_| w), None);
     let mass = |fl: &Fluid| -> f64 {
@@ -466,18 +470,8 @@ fn closed_sphere_holds_its_air() {
 #[test]
 fn a_sphere_moving_through_the_grid_holds_its_air() {
     let run = |swept: paradyn_coupling::SweptCells| {
-        let fp = paradyn_fluid::Params {
-            cells: Cells::Each([20, 20, 20]),
-            length_m: Some([1.0; 3]),
-            ..paradyn_fluid::Params::default()
-        };
-        let mut fl = Fluid::new(&fp, Ambient::still(RHO, 1e5), [0.0; 3]).unwrap();
-        let mesh = icosphere(0.31, 3);
         let c0 = [0.013, -0.021, 0.007];
-        for &c in &inside_cells(fl.grid(), &mesh, c0) {
-            fl.state_mut()
-                .set_prim(c, [1.3 * RHO, 0.0, 0.0, 0.0, 1.3e5]);
-        }
+        let (mut fl, mesh, _) = pressurised_sphere(c0);
         let v = [6.0, -4.0, 7.0];
         let mut mem = Membrane::new(&mesh, moving(&mesh, c0, |_| v), None);
         mem.emb.set_swept_cells(swept);
