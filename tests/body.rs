@@ -292,6 +292,12 @@ fn bad_body_inputs_exit_2_naming_the_key_or_line() {
     let ok = d.join("ok.msh");
     std::fs::write(&ok, write_gmsh(&cube(0.3, [0.0; 3]))).unwrap();
     expect_bad(&body_set(&ok, -1.0), "coeffs.body.reference_area_m2");
+    let spun = format!(
+        "coeffs.body={{ mesh = \"{}\", reference_area_m2 = 0.09, reference_length_m = 0.3, \
+         roll_rate_rad_s = 1e9 }}",
+        ok.display()
+    );
+    expect_bad(&spun, "coeffs.body.roll_rate_rad_s");
     let o = run(&[
         "coeffs",
         "--quiet",
