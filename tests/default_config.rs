@@ -54,6 +54,7 @@ fn the_shipped_fsi_cases_parse_and_validate() {
         "fsi-small-box.toml",
         "cube-coeffs.toml",
         "payload-coeffs.toml",
+        "payload-roll.toml",
     ] {
         let text = std::fs::read_to_string(root().join("solver-configs").join(name)).unwrap();
         let c: Config = toml::from_str(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
