@@ -204,6 +204,8 @@ pub struct Embedded {
     swept: SweptCells,
     /// The faces blocked by the last block, sorted (for [`SweptCells::Refill`]).
     prev_faces: Vec<FaceKey>,
+    /// Workspace for the next block's faces.
+    next_faces: Vec<FaceKey>,
 }
 
 /// Canonical edge function of the edge `(p, q)` (`p` the lower node index) at `c`, in the
@@ -326,6 +328,14 @@ impl Embedded {
     /// pressure pulse `rho c u` through the air); `None` (or `s >= 1`): the fabric's own law.
     pub fn set_ramp(&mut self, s: Option<f64>) {
         self.ramp = s.filter(|&s| s < 1.0).map(|s| s.max(1e-6));
+    }
+
+    /// An embedded coupling for a fabric of law `law` (`None`: impermeable) treating the
+    /// cells the membrane sweeps as `swept` says.
+    pub fn with_swept_cells(law: Option<Law>, swept: SweptCells) -> Self {
+        let mut e = Self::new(law);
+        e.set_swept_cells(swept);
+        e
     }
 
     /// How cells swept by the membrane are treated from the next [`Embedded::block`] on.
@@ -452,24 +462,28 @@ impl Embedded {
         let mut refilled = 0;
         if self.swept == SweptCells::Refill {
             // The walls are in face order (the crossings were sorted by face).
-            let now: Vec<FaceKey> = self
-                .walls
-                .iter()
-                .map(|w| (w.axis, w.left[2], w.left[1], w.left[0]))
-                .collect();
+            let mut now = std::mem::take(&mut self.next_faces);
+            now.clear();
+            now.extend(
+                self.walls
+                    .iter()
+                    .map(|w| (w.axis, w.left[2], w.left[1], w.left[0])),
+            );
             if !self.prev_faces.is_empty() {
-                let grid = fluid.grid().clone();
-                let swept = swept_cells(&grid, &self.prev_faces, &now);
-                refilled = swept.len();
+                let grid = fluid.grid();
                 let vol = |c: usize| {
                     let [i, j, k] = grid.ijk(c);
                     grid.volume(i, j, k)
                 };
+                let moves: Vec<([usize; 3], [f64; 3])> = swept_cells(grid, &self.prev_faces, &now)
+                    .into_iter()
+                    .map(|m| (m, m.map(vol)))
+                    .collect();
+                refilled = moves.len();
                 let st = fluid.state_mut();
                 // One cell after another (in cell order: deterministic); each move conserves
                 // mass, momentum and energy on each side.
-                for &[c, new, old] in &swept {
-                    let (vc, vn, vo) = (vol(c), vol(new), vol(old));
+                for &([c, new, old], [vc, vn, vo]) in &moves {
                     for uv in st.u.iter_mut() {
                         uv[old] += uv[c] * vc / vo;
                         let shared = uv[new] * vn / (vn + vc);
@@ -478,7 +492,8 @@ impl Embedded {
                     }
                 }
             }
-            self.prev_faces = now;
+            // The old list becomes the next call's buffer.
+            self.next_faces = std::mem::replace(&mut self.prev_faces, now);
         }
         // Only interior faces are rasterised (crossings beyond the outer centres are skipped).
         let dropped = fluid.set_walls(&self.walls);

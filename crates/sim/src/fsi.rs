@@ -474,8 +474,10 @@ impl FsiSystem {
         let n = structure.nodes();
         let penalty = Penalty::new(fsi.coupling, n)?;
         let cp = fsi.coupling;
-        let mut embedded = Embedded::new(cp.porosity.law(cp.air_viscosity_pa_s, ambient.rho));
-        embedded.set_swept_cells(cp.swept_cells.unwrap_or_default());
+        let embedded = Embedded::with_swept_cells(
+            cp.porosity.law(cp.air_viscosity_pa_s, ambient.rho),
+            cp.swept_cells.unwrap_or_default(),
+        );
         let loads = Loads::zeros(&structure);
         let ws = structure.workspace();
         let pt = &inputs.payload_table;

@@ -392,19 +392,18 @@ pub fn drift_at(t: &[f64], y: &[f64], now: f64, from: f64, w: f64) -> f64 {
     m3 + remaining_drift(m1, m2, m3) - window_mean(t, y, now - w, now + 1e-12)
 }
 
-/// Settled at time `now` (at least `3 w` after `from`): for each of C_D, C_m and C_L, the
+/// Settled at time `now` (at least `3 w` after `from`): for C_D and each of `others` (C_m
+/// and C_L, and a rolling body's C_l), the
 /// last two windows of length `w` agree within `tol |C_D|`, and so does the change still to
 /// come, extrapolated ([`remaining_drift`]) from the means over the thirds of `[from, now]`;
 /// where those increments change sign (an oscillation, or noise), the thirds must agree
 /// themselves. Comparing successive short windows alone is fooled by a decay slower than
 /// the window (a flexible canopy's wake: successive 0.2 s windows within 1 % while C_D is
 /// still 3 % from its steady value).
-#[allow(clippy::too_many_arguments)]
 pub fn is_settled(
     t: &[f64],
     cd: &[f64],
-    cm: &[f64],
-    cl: &[f64],
+    others: &[&[f64]],
     now: f64,
     from: f64,
     w: f64,
@@ -415,7 +414,7 @@ pub fn is_settled(
     }
     let scale = tol * three_windows(t, cd, now, w)[2].abs();
     let third = (now - from) / 3.0;
-    [cd, cm, cl].iter().all(|y| {
+    std::iter::once(cd).chain(others.iter().copied()).all(|y| {
         let [_, a, b] = three_windows(t, y, now, w);
         let [m1, m2, m3] = three_windows(t, y, now, third);
         let (d1, d2) = (m2 - m1, m3 - m2);
@@ -544,20 +543,21 @@ pub fn run_angle(
         if now >= next_check - 1e-12 {
             next_check += 0.25 * cp.window_s;
             let sm = &samples;
-            let settled_in = |y: &[f64], z: &[f64]| {
-                is_settled(
-                    &sm.t,
-                    &sm.cd,
-                    y,
-                    z,
-                    now,
-                    average_from,
-                    cp.window_s,
-                    cp.settle_tolerance,
-                )
-            };
             // A rolling body's rolling moment must settle too.
-            if settled_in(&sm.cm, &sm.cl) && (!rolling || settled_in(&sm.roll, &sm.roll)) {
+            let others: &[&[f64]] = if rolling {
+                &[&sm.cm, &sm.cl, &sm.roll]
+            } else {
+                &[&sm.cm, &sm.cl]
+            };
+            if is_settled(
+                &sm.t,
+                &sm.cd,
+                others,
+                now,
+                average_from,
+                cp.window_s,
+                cp.settle_tolerance,
+            ) {
                 settled = true;
             }
         }
@@ -1186,11 +1186,11 @@ mod tests {
             .collect();
         let zero = vec![0.0; t.len()];
         // At 0.4 s the windows [0, 0.2) and [0.2, 0.4) differ by about 0.05: not settled.
-        assert!(!is_settled(&t, &cd, &zero, &zero, 0.4, 0.0, 0.2, 0.01));
+        assert!(!is_settled(&t, &cd, &[&zero, &zero], 0.4, 0.0, 0.2, 0.01));
         // At 1.0 s the transient is e^-8: settled.
-        assert!(is_settled(&t, &cd, &zero, &zero, 1.0, 0.0, 0.2, 0.01));
+        assert!(is_settled(&t, &cd, &[&zero, &zero], 1.0, 0.0, 0.2, 0.01));
         // Too early for three windows after `from`.
-        assert!(!is_settled(&t, &cd, &zero, &zero, 1.0, 0.5, 0.2, 0.01));
+        assert!(!is_settled(&t, &cd, &[&zero, &zero], 1.0, 0.5, 0.2, 0.01));
         // White noise of sigma 0.02/sqrt(12) over 1000 samples: the standard error of the
         // mean is sigma / sqrt(1000) = 1.8e-4; batch means (10 batches) estimate it.
         let e = batch_means_error(&t, &cd, 1.0, 2.0, 10);
@@ -1223,10 +1223,10 @@ mod tests {
             let now = 1.8;
             let m = three_windows(&t, cd, now, w);
             assert!((m[2] - m[1]).abs() <= tol * m[2] && m[2] - steady > 0.025 * steady);
-            assert!(!is_settled(&t, cd, &zero, &zero, now, 0.0, w, tol), "{name}");
+            assert!(!is_settled(&t, cd, &[&zero, &zero], now, 0.0, w, tol), "{name}");
             let first = (0..300)
                 .map(|k| 0.6 + k as f64 * 0.01)
-                .find(|&x| is_settled(&t, cd, &zero, &zero, x, 0.0, w, tol))
+                .find(|&x| is_settled(&t, cd, &[&zero, &zero], x, 0.0, w, tol))
                 .unwrap();
             let m = three_windows(&t, cd, first, w);
             eprintln!("{name}: settled at {first:.2} s, last window {:.4}", m[2]);
@@ -1260,7 +1260,7 @@ mod tests {
         let zero = vec![0.0; t.len()];
         for k in 0..20 {
             let now = 1.0 + 0.15 * k as f64;
-            assert!(!is_settled(&t, &cd, &cm, &zero, now, 0.0, 0.2, 0.01), "{now}");
+            assert!(!is_settled(&t, &cd, &[&cm, &zero], now, 0.0, 0.2, 0.01), "{now}");
         }
         assert!(remaining_drift(1.0, 1.1, 1.3).is_nan());
         assert_eq!(remaining_drift(1.0, 1.1, 1.05), 0.0);

@@ -143,8 +143,6 @@ pub struct BodyTunnel {
     length_m: f64,
     /// Run turned by half a turn about y (`|alpha| > 90 deg`, see the module docs).
     turned: bool,
-    /// The nodes from the origin at t = 0 (as run: turned or not).
-    rest: Vec<[f64; 3]>,
     /// The body's angular velocity about world z as run, rad/s (the roll rate about -z in
     /// the mesh's axes; half a turn about y reverses it).
     spin_z: f64,
@@ -183,7 +181,6 @@ impl BodyTunnel {
         let air = crate::fsi::ambient_at(o_m[2], [0.0; 3]);
         let (fluid, _) = crate::fsi::tunnel_fluid(fsi, lo, hi, body.lateral_size_m(), o_m, air)?;
         let st = State::at_rest(&body.mesh.nodes);
-        let rest = (0..st.len()).map(|i| st.pos(i)).collect();
         let spin_z = if turned {
             body.roll_rate_rad_s
         } else {
@@ -195,11 +192,7 @@ impl BodyTunnel {
             mesh: body.mesh.clone(),
             st,
             geom: NodeGeometry::new(n),
-            emb: {
-                let mut e = Embedded::new(None);
-                e.set_swept_cells(fsi.coupling.swept_cells.unwrap_or_default());
-                e
-            },
+            emb: Embedded::with_swept_cells(None, fsi.coupling.swept_cells.unwrap_or_default()),
             loads: Loads::sized(n, 0),
             o_m,
             v_mps,
@@ -207,7 +200,6 @@ impl BodyTunnel {
             area_m2: body.reference_area_m2,
             length_m: body.reference_length_m,
             turned,
-            rest,
             spin_z,
         };
         t.place();
@@ -215,14 +207,15 @@ impl BodyTunnel {
         Ok(t)
     }
 
-    /// The nodes' positions and velocities at the current time: the rest shape turned by
-    /// `spin_z t` about the z axis through O, moving with O at `v` (exact rotation, no
-    /// accumulated drift); velocity `v + omega x r`.
+    /// The nodes' positions and velocities at the current time: the mesh (as run: turned or
+    /// not, from its origin) turned by `spin_z t` about the z axis through O, moving with O
+    /// at `v` (exact rotation, no accumulated drift); velocity `v + omega x r`.
     fn place(&mut self) {
         let th = self.spin_z * self.time_s();
         let (sn, cs) = th.sin_cos();
         let (o, v, w) = (self.o_m, self.v_mps, self.spin_z);
-        for (i, p) in self.rest.iter().enumerate() {
+        for i in 0..self.st.len() {
+            let p = self.mesh.nodes.get(i);
             let r = [cs * p[0] - sn * p[1], sn * p[0] + cs * p[1], p[2]];
             self.st.x[i] = o[0] + r[0];
             self.st.y[i] = o[1] + r[1];
