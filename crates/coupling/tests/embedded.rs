@@ -650,3 +650,118 @@ fn comoving_and_sliding_membranes_pump_no_air() {
     eprintln!("spinning sphere: max |dp| {d:.1} Pa (acoustic scale {scale:.0} Pa)");
     assert!(d < 0.05 * scale, "{d} Pa against {scale} Pa");
 }
+
+/// The potential flow's added mass of a disc moving broadside, `m_a = (8/3) rho r^3`
+/// (Lamb, Hydrodynamics, art. 108), against the air force on a rigid impermeable disc of
+/// radius 0.3 m starting from rest in still air at `a = 200 m/s^2` along its normal (-z):
+/// the mean of `F_z / (m_a a)` from 3 to 6 ms (after about three acoustic times `r / c`, the
+/// start's radiated pulse gone; the disc at 1.2 m/s at the end, its drag `q S C_D` below 2 %
+/// of `m_a a`). `cells` across the disc, the box 4.8 radii wide (2.4 on each side, far field all
+/// round; 8 radii changes the result by 1.3 %), the grid moving with the disc (the coupled
+/// runs' frame) or at rest, the embedded coupling or the penalty (both sides, impermeable, the
+/// penalty factor 0.1), the plain HLLC flux or the Thornber low-Mach fix.
+fn accelerating_disc(cells: usize, comoving: bool, penalty: bool, low_mach: bool) -> f64 {
+    let (r, a, t_end) = (0.3, 200.0, 0.006);
+    let h = 2.0 * r / cells as f64;
+    let n = (4.8 * r / h).round() as usize;
+    let half = 0.5 * n as f64 * h;
+    let fp = paradyn_fluid::Params {
+        cells: Cells::Each([n, n, n]),
+        length_m: Some([n as f64 * h; 3]),
+        // Off the cells' symmetry, so no node sits on a dual edge.
+        lower_m: Some([-half + 0.013 * h, -half - 0.021 * h, -half + 0.007 * h]),
+        boundaries: Some(Boundaries::all(Boundary::FarField)),
+        low_mach_fix: low_mach.then_some(paradyn_fluid::LowMachFix::Thornber),
+        ..paradyn_fluid::Params::default()
+    };
+    let mut fl = Fluid::new(&fp, Ambient::still(RHO, 1e5), [0.0; 3]).unwrap();
+    let mesh = circular_membrane(r, 12, 1);
+    let mut mem = Membrane::new(&mesh, moving(&mesh, [0.0; 3], |_| [0.0; 3]), None);
+    let np = mem.st.len();
+    let mut pen = Penalty::new(
+        Params {
+            porosity: Porosity::Impermeable,
+            sides: paradyn_coupling::Sides::Both,
+            ..Params::default()
+        },
+        np,
+    )
+    .unwrap();
+    let (mut t, mut v, mut impulse, mut span) = (0.0, 0.0, 0.0, 0.0);
+    while t < t_end {
+        let dt = 0.5 * fl.stable_dt([0.0, 0.0, v]);
+        // The disc's (and the grid's) velocity at mid-step.
+        let vm = v - 0.5 * a * dt;
+        mem.st.vz.iter_mut().for_each(|x| *x = vm);
+        let w = if comoving { [0.0, 0.0, vm] } else { [0.0; 3] };
+        let fz = if penalty {
+            assert!(fl.step(dt, w).ok());
+            let Membrane {
+                st, geom, loads, ..
+            } = &mut mem;
+            geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
+            loads.clear();
+            fl.sources_mut().clear();
+            pen.couple(&mut fl, &Points::from_state(st, geom), dt, loads)
+                .force_on_structure_n[2]
+        } else {
+            mem.step(&mut fl, w, Some(dt)).1.force_on_structure_n[2]
+        };
+        mem.translate([0.0, 0.0, vm], dt);
+        t += dt;
+        v -= a * dt;
+        if t > 0.5 * t_end {
+            impulse += fz * dt;
+            span += dt;
+        }
+    }
+    let m_a = 8.0 / 3.0 * RHO * r * r * r;
+    impulse / span / (m_a * a)
+}
+
+/// A disc accelerating broadside from rest carries the potential flow's added mass
+/// ([`accelerating_disc`]): in the frame of the coupled runs (the grid moving with the body)
+/// with the low-Mach fix, the embedded coupling's force converges on `m_a a` at first order
+/// in the cell size (measured 1.436 / 1.212 at 10 / 20 cells across: the excess halves).
+/// The plain flux's excess is larger (2.08 / 1.61: its O(1/M) dissipation acts on unsteady
+/// pressure too); with the grid at rest the walls stay on their faces while the disc moves
+/// within a cell and the force is low and falls further on the finer grid (0.74 / 0.51 with
+/// the fix); the penalty coupling gives 0.95 / 1.09 with the fix and 1.14 / 2.30 without
+/// (`added_mass_table`; docs/validation.md).
+#[test]
+fn an_accelerating_disc_carries_its_added_mass() {
+    let coarse = accelerating_disc(10, true, false, true);
+    let fine = accelerating_disc(20, true, false, true);
+    let plain = accelerating_disc(10, true, false, false);
+    eprintln!(
+        "disc accelerating broadside, F / (m_a a): 10 / 20 cells across {coarse:.3} / {fine:.3} \
+         (the plain flux at 10 cells {plain:.3})"
+    );
+    assert!((fine - 1.0).abs() < 0.3, "20 cells: {fine}");
+    assert!(
+        (fine - 1.0).abs() < 0.65 * (coarse - 1.0).abs(),
+        "first order: {coarse} -> {fine}"
+    );
+}
+
+/// The added-mass study of docs/validation.md: [`accelerating_disc`] for both couplings, both
+/// frames and both fluxes on 10 and 20 cells across the disc (about a minute in release).
+#[test]
+#[ignore]
+fn added_mass_table() {
+    for cells in [10, 20] {
+        for (comoving, penalty, lm) in [
+            (true, false, true),
+            (true, false, false),
+            (false, false, true),
+            (false, false, false),
+            (true, true, true),
+            (true, true, false),
+        ] {
+            eprintln!(
+                "cells {cells} comoving {comoving} penalty {penalty} thornber {lm}: {:.3}",
+                accelerating_disc(cells, comoving, penalty, lm)
+            );
+        }
+    }
+}
