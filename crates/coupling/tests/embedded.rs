@@ -658,9 +658,9 @@ fn comoving_and_sliding_membranes_pump_no_air() {
 /// start's radiated pulse gone; the disc at 1.2 m/s at the end, its drag `q S C_D` below 2 %
 /// of `m_a a`). `cells` across the disc, the box 4.8 radii wide (2.4 on each side, far field all
 /// round; 8 radii changes the result by 1.3 %), the grid moving with the disc (the coupled
-/// runs' frame) or at rest, the embedded coupling or the penalty (both sides, impermeable, the
-/// penalty factor 0.1), the plain HLLC flux or the Thornber low-Mach fix.
-fn accelerating_disc(cells: usize, comoving: bool, penalty: bool, low_mach: bool) -> f64 {
+/// runs' frame) or at rest, the embedded coupling or the penalty with the given factor (both
+/// sides, impermeable), the plain HLLC flux or the Thornber low-Mach fix.
+fn accelerating_disc(cells: usize, comoving: bool, penalty: Option<f64>, low_mach: bool) -> f64 {
     let (r, a, t_end) = (0.3, 200.0, 0.006);
     let h = 2.0 * r / cells as f64;
     let n = (4.8 * r / h).round() as usize;
@@ -682,6 +682,7 @@ fn accelerating_disc(cells: usize, comoving: bool, penalty: bool, low_mach: bool
         Params {
             porosity: Porosity::Impermeable,
             sides: paradyn_coupling::Sides::Both,
+            penalty_factor: penalty.unwrap_or(0.1),
             ..Params::default()
         },
         np,
@@ -694,7 +695,7 @@ fn accelerating_disc(cells: usize, comoving: bool, penalty: bool, low_mach: bool
         let vm = v - 0.5 * a * dt;
         mem.st.vz.iter_mut().for_each(|x| *x = vm);
         let w = if comoving { [0.0, 0.0, vm] } else { [0.0; 3] };
-        let fz = if penalty {
+        let fz = if penalty.is_some() {
             assert!(fl.step(dt, w).ok());
             let Membrane {
                 st, geom, loads, ..
@@ -726,13 +727,14 @@ fn accelerating_disc(cells: usize, comoving: bool, penalty: bool, low_mach: bool
 /// The plain flux's excess is larger (2.08 / 1.61: its O(1/M) dissipation acts on unsteady
 /// pressure too); with the grid at rest the walls stay on their faces while the disc moves
 /// within a cell and the force is low and falls further on the finer grid (0.74 / 0.51 with
-/// the fix); the penalty coupling gives 0.95 / 1.09 with the fix and 1.14 / 2.30 without
-/// (`added_mass_table`; docs/validation.md).
+/// the fix); the penalty coupling gives 0.95 / 1.09 with the fix and 1.14 / 2.30 without at
+/// the factor 0.1, 1.13 / 0.95 and 2.33 / 1.74 at `inflate`'s 10 (`added_mass_table`;
+/// docs/validation.md).
 #[test]
 fn an_accelerating_disc_carries_its_added_mass() {
-    let coarse = accelerating_disc(10, true, false, true);
-    let fine = accelerating_disc(20, true, false, true);
-    let plain = accelerating_disc(10, true, false, false);
+    let coarse = accelerating_disc(10, true, None, true);
+    let fine = accelerating_disc(20, true, None, true);
+    let plain = accelerating_disc(10, true, None, false);
     eprintln!(
         "disc accelerating broadside, F / (m_a a): 10 / 20 cells across {coarse:.3} / {fine:.3} \
          (the plain flux at 10 cells {plain:.3})"
@@ -750,18 +752,18 @@ fn an_accelerating_disc_carries_its_added_mass() {
 #[ignore]
 fn added_mass_table() {
     for cells in [10, 20] {
-        for (comoving, penalty, lm) in [
-            (true, false, true),
-            (true, false, false),
-            (false, false, true),
-            (false, false, false),
-            (true, true, true),
-            (true, true, false),
+        for (comoving, penalty) in [
+            (true, None),
+            (false, None),
+            (true, Some(0.1)),
+            (true, Some(10.0)),
         ] {
-            eprintln!(
-                "cells {cells} comoving {comoving} penalty {penalty} thornber {lm}: {:.3}",
-                accelerating_disc(cells, comoving, penalty, lm)
-            );
+            for lm in [true, false] {
+                eprintln!(
+                    "cells {cells}, grid moving {comoving}, penalty {penalty:?}, Thornber {lm}: {:.3}",
+                    accelerating_disc(cells, comoving, penalty, lm)
+                );
+            }
         }
     }
 }
