@@ -220,6 +220,15 @@ fn coefficients_are_mirror_symmetric_and_feed_the_flight_model() {
             .all(|u| u == false),
         "{s}"
     );
+    // The open canopy stayed in the box and at its distance from O (the lines taut): its
+    // fabric's centroid within a few per cent of where it started.
+    for (out, reach) in v("outside_box_fraction")
+        .iter()
+        .zip(v("canopy_reach_ratio"))
+    {
+        assert_eq!(*out, 0.0, "{s}");
+        assert!((reach - 1.0).abs() < 0.05, "reach {reach}: {s}");
+    }
     let drop = d.join("drop");
     let o = run(&[
         "drop",

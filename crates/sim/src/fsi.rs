@@ -817,6 +817,28 @@ impl FsiSystem {
         i.try_inverse().map_or(Vec3::zeros(), |inv| inv * l)
     }
 
+    /// Where the fabric is: the fraction of the membrane nodes outside the fluid box (the air
+    /// does not see them: a canopy blown out of the tunnel), and the distance of their
+    /// centroid from O, m (a canopy whose lines went slack comes towards O).
+    pub fn membrane_placement(&self) -> (f64, f64) {
+        let axes = &self.fluid.grid().axes;
+        let org = self.fluid.state().origin_m;
+        let o = Vec3::from(self.o_m);
+        let (mut outside, mut c) = (0usize, Vec3::zeros());
+        for &k in &self.membrane_nodes {
+            let p = self.state.pos(k as usize);
+            if (0..3).any(|d| {
+                let x = p[d] - org[d];
+                !(x >= axes[d].lower() && x <= axes[d].upper())
+            }) {
+                outside += 1;
+            }
+            c += Vec3::from(p);
+        }
+        let n = self.membrane_nodes.len().max(1) as f64;
+        (outside as f64 / n, (c / n - o).norm())
+    }
+
     /// The unit vector of O's velocity for angle of attack `alpha` (rad): the canopy stays
     /// vertical (body x, from the apex towards O, is world -z) and the system moves at
     /// `alpha` from it towards +x.

@@ -111,6 +111,14 @@ pub struct CoeffsSummary {
     /// Whether some step of each run's window coupled no point (its loads an artefact, the
     /// angle left out of the table).
     pub uncoupled: Vec<bool>,
+    /// The largest fraction of the canopy's fabric nodes outside the fluid box in each run's
+    /// window (0 for a body): above 0 the air missed part of the canopy (blown out of the
+    /// tunnel) and the angle is left out of the table.
+    pub outside_box_fraction: Vec<f64>,
+    /// The smallest distance of the fabric's centroid from O in each run's window over its
+    /// distance at the start (NaN for a body): well below 1 the lines went slack and the
+    /// canopy came towards O (it is then not a canopy held at that angle; logged, kept).
+    pub canopy_reach_ratio: Vec<f64>,
     /// Each run's averaging window, s.
     pub averaging_window_s: Vec<[f64; 2]>,
     /// `cd` at 0 deg (NaN if not run).
@@ -202,6 +210,15 @@ impl Tunnel {
 
     fn time_s(&self) -> f64 {
         self.fluid().state().t_s
+    }
+
+    /// The canopy's fabric outside the box (fraction) and its centroid's distance from O, m
+    /// ([`FsiSystem::membrane_placement`]); none for a body (it moves with the grid).
+    fn placement(&self) -> Option<(f64, f64)> {
+        match self {
+            Tunnel::Canopy { sys, .. } => Some(sys.membrane_placement()),
+            Tunnel::Body(_) => None,
+        }
     }
 
     /// One coupled step: the row (coefficients on the references `s`, `l`) or the fault.
@@ -307,9 +324,30 @@ pub struct AngleResult {
     /// nowhere in some step: a canopy folded within a cell crosses no grid face, so the
     /// embedded coupling sees nothing and the loads are an artefact (docs/fsi.md).
     pub min_coupled_points: f64,
+    /// The largest fraction of the canopy's fabric nodes outside the fluid box in any step of
+    /// the window (0 for a body).
+    pub outside_box_fraction: f64,
+    /// The smallest distance of the fabric's centroid from O in the window over its distance
+    /// at the start (NaN for a body).
+    pub canopy_reach_ratio: f64,
 }
 
+/// Below this [`AngleResult::canopy_reach_ratio`] the canopy has come towards O (its lines
+/// slack): logged as a warning.
+pub const COLLAPSED_REACH: f64 = 0.9;
+
 impl AngleResult {
+    /// Part of the canopy left the fluid box in some step of the window: the air missed it
+    /// and the loads are not the canopy's (left out of the table).
+    pub fn left_box(&self) -> bool {
+        self.outside_box_fraction > 0.0
+    }
+
+    /// Left out of the tables: [`AngleResult::uncoupled`] or [`AngleResult::left_box`].
+    pub fn unusable(&self) -> bool {
+        self.uncoupled() || self.left_box()
+    }
+
     /// Some step of the averaging window coupled no point ([`AngleResult::min_coupled_points`]
     /// is 0): the run's coefficients are not the surface's and are left out of the table.
     pub fn uncoupled(&self) -> bool {
@@ -502,6 +540,7 @@ pub fn run_angle(
         ),
     };
     let mut samples = Samples::default();
+    let reach0 = tunnel.placement().map(|p| p.1);
     let started = std::time::Instant::now();
     let mut steps = 0usize;
     let mut settled = false;
@@ -539,6 +578,10 @@ pub fn run_angle(
             samples.cy.push(-f[0] / qs);
             samples.area.push(row.projected_area_m2);
             samples.coupled.push(row.coupled_points);
+            if let Some((out, reach)) = tunnel.placement() {
+                samples.outside.push(out);
+                samples.reach.push(reach);
+            }
         }
         if now >= next_check - 1e-12 {
             next_check += 0.25 * cp.window_s;
@@ -615,6 +658,13 @@ pub fn run_angle(
         window_start_s: start,
         window_end_s: end,
         min_coupled_points: sm.coupled[lo..].iter().fold(f64::INFINITY, |m, &c| m.min(c)),
+        outside_box_fraction: sm.outside.get(lo..).map_or(0.0, |o| o.iter().fold(0.0, |m: f64, &x| m.max(x))),
+        canopy_reach_ratio: match reach0 {
+            Some(r0) if r0 > 0.0 && lo < sm.reach.len() => {
+                sm.reach[lo..].iter().fold(f64::INFINITY, |m: f64, &x| m.min(x)) / r0
+            }
+            _ => f64::NAN,
+        },
     })
 }
 
@@ -631,6 +681,10 @@ struct Samples {
     roll: Vec<f64>,
     area: Vec<f64>,
     coupled: Vec<f64>,
+    /// The fabric outside the box (fraction), canopy only.
+    outside: Vec<f64>,
+    /// The fabric centroid's distance from O, m, canopy only.
+    reach: Vec<f64>,
 }
 
 /// Table rows `(alpha, columns)` from a sweep: angles >= 0 in increasing order; where both
@@ -638,14 +692,14 @@ struct Samples {
 /// changes sign), a negative angle without its mirror is mirrored, and odd columns are 0 at
 /// `alpha = 0` and 180 deg (a body's tail-first end) by symmetry (the flight model needs an
 /// odd column to vanish there: `-180` and `180` deg are one attitude). A run that
-/// lost its coupling ([`AngleResult::uncoupled`]) is left out.
+/// lost its coupling or whose canopy left the box ([`AngleResult::unusable`]) is left out.
 pub fn mirror_rows<const N: usize>(
     results: &[AngleResult],
     columns: impl Fn(&AngleResult) -> [f64; N],
     odd: [bool; N],
 ) -> Vec<(f64, [f64; N])> {
     let mut rows: Vec<(f64, [f64; N], usize)> = Vec::new();
-    for r in results.iter().filter(|r| !r.uncoupled()) {
+    for r in results.iter().filter(|r| !r.unusable()) {
         let (a, sign) = if r.alpha_deg < 0.0 {
             (-r.alpha_deg, -1.0)
         } else {
@@ -692,8 +746,8 @@ pub fn mirror_rows<const N: usize>(
 /// centre of pressure, `cp_over_dc` = l_cp / Dc from O along the axis, is what keeps the
 /// measured moment about O: `C_m,cp = C_m,O + (l_cp / Dc) (C_D sin alpha + C_L cos alpha)`
 /// (docs/flight-dynamics.md), so the flight model gets both the measured force and the
-/// measured moment. A run that lost its coupling ([`AngleResult::uncoupled`]) is left out
-/// ([`mirror_rows`]).
+/// measured moment. A run that lost its coupling or whose canopy left the box
+/// ([`AngleResult::unusable`]) is left out ([`mirror_rows`]).
 pub fn flight_table_rows(results: &[AngleResult], cp_over_dc: f64) -> Vec<[f64; 4]> {
     mirror_rows(results, |r| [r.cd, r.cl, r.cm], [false, true, true])
         .into_iter()
@@ -799,14 +853,31 @@ impl Scenario for CoeffsScenario {
                         LogLevel::Info,
                         &format!("alpha = {a} deg: C_D = {:.4}, C_m = {:.4}", r.cd, r.cm),
                     );
-                    if r.uncoupled() {
-                        let msg = format!(
+                    let mut warn = |msg: String| {
+                        rec.log(t0 + cp.t_end_s, LogLevel::Warning, &msg);
+                        eprintln!("warning: {msg}");
+                    };
+                    if r.left_box() {
+                        warn(format!(
+                            "alpha = {a} deg: {:.0} % of the canopy's fabric left the fluid box \
+                             in the averaging window (blown out of the tunnel): the air missed \
+                             it, its loads are not the canopy's, left out of the table",
+                            100.0 * r.outside_box_fraction
+                        ));
+                    } else if r.uncoupled() {
+                        warn(format!(
                             "alpha = {a} deg: in some step of the averaging window the surface \
                              coupled no point of the grid (a canopy folded within a cell crosses \
                              no face): its loads are an artefact, left out of the table"
-                        );
-                        rec.log(t0 + cp.t_end_s, LogLevel::Warning, &msg);
-                        eprintln!("warning: {msg}");
+                        ));
+                    }
+                    if r.canopy_reach_ratio < COLLAPSED_REACH {
+                        warn(format!(
+                            "alpha = {a} deg: the canopy came towards O (its centroid at {:.2} of \
+                             its starting distance: the lines went slack), so this is not a \
+                             canopy held at this angle; kept in the table, marked there",
+                            r.canopy_reach_ratio
+                        ));
                     }
                     results.push(r);
                 }
@@ -860,12 +931,27 @@ impl Scenario for CoeffsScenario {
                 b.cp_distance_m,
                 num(b.nominal_diameter_m)
             ));
-            for r in results.iter().filter(|r| r.uncoupled()) {
-                table.push_str(&format!(
-                    "# Left out: alpha = {} deg, whose canopy coupled no point of the grid in some\n\
-                     # step of its window (folded within a cell: its loads are an artefact).\n",
-                    r.alpha_deg
-                ));
+            for r in &results {
+                if r.left_box() {
+                    table.push_str(&format!(
+                        "# Left out: alpha = {} deg, whose canopy left the fluid box in its window\n\
+                         # ({:.0} % of the fabric outside: the air missed it).\n",
+                        r.alpha_deg,
+                        100.0 * r.outside_box_fraction
+                    ));
+                } else if r.uncoupled() {
+                    table.push_str(&format!(
+                        "# Left out: alpha = {} deg, whose canopy coupled no point of the grid in some\n\
+                         # step of its window (folded within a cell: its loads are an artefact).\n",
+                        r.alpha_deg
+                    ));
+                } else if r.canopy_reach_ratio < COLLAPSED_REACH {
+                    table.push_str(&format!(
+                        "# Note: at alpha = {} deg the canopy came towards O (centroid at {:.2} of its\n\
+                         # starting distance, the lines slack): not a canopy held at that angle.\n",
+                        r.alpha_deg, r.canopy_reach_ratio
+                    ));
+                }
             }
             table.push_str("alpha_deg,cd,cl,cm_cp\n");
             let cp_over_dc = b.cp_distance_m / b.nominal_diameter_m;
@@ -898,6 +984,8 @@ impl Scenario for CoeffsScenario {
             "min_coupled_points",
             "c_roll",
             "c_roll_uncertainty",
+            "outside_box_fraction",
+            "canopy_reach_ratio",
         ];
         let mut csv = CsvWriter::create(ctx.path("coefficients.csv"), &cols)?;
         for r in &results {
@@ -922,6 +1010,8 @@ impl Scenario for CoeffsScenario {
                 r.min_coupled_points,
                 r.c_roll,
                 r.c_roll_uncertainty,
+                r.outside_box_fraction,
+                r.canopy_reach_ratio,
             ])?;
         }
         csv.finish()?;
@@ -1003,6 +1093,8 @@ impl Scenario for CoeffsScenario {
             cm_drift: col(&|r| r.cm_drift),
             settled: results.iter().map(|r| r.settled).collect(),
             uncoupled: results.iter().map(AngleResult::uncoupled).collect(),
+            outside_box_fraction: col(&|r| r.outside_box_fraction),
+            canopy_reach_ratio: col(&|r| r.canopy_reach_ratio),
             averaging_window_s: results
                 .iter()
                 .map(|r| [r.window_start_s, r.window_end_s])
@@ -1148,6 +1240,19 @@ mod tests {
         assert!(lost[1].uncoupled() && !lost[2].uncoupled());
         let t = flight_table_rows(&lost, 1.84);
         assert_eq!(t.iter().map(|r| r[0]).collect::<Vec<_>>(), [0.0, 60.0]);
+        // One whose canopy left the fluid box in its window (the default sweep's 90 deg run:
+        // the fabric blown through O and out of the box's upstream face) is left out too.
+        let blown = [
+            result(0.0, 0.62, 0.0),
+            AngleResult {
+                min_coupled_points: 3.0,
+                outside_box_fraction: 0.25,
+                ..result(90.0, 0.1, 0.0)
+            },
+        ];
+        assert!(blown[1].left_box() && blown[1].unusable() && !blown[1].uncoupled());
+        let t = flight_table_rows(&blown, 1.84);
+        assert_eq!(t.iter().map(|r| r[0]).collect::<Vec<_>>(), [0.0]);
         // A body's tail-first end: -180 and 180 deg are one attitude, so the odd columns
         // vanish there too; the even one is kept.
         let tail = [AngleResult {
