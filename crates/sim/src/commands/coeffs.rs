@@ -871,7 +871,7 @@ impl Scenario for CoeffsScenario {
                              no face): its loads are an artefact, left out of the table"
                         ));
                     }
-                    if r.canopy_reach_ratio < COLLAPSED_REACH {
+                    if !r.unusable() && r.canopy_reach_ratio < COLLAPSED_REACH {
                         warn(format!(
                             "alpha = {a} deg: the canopy came towards O (its centroid at {:.2} of \
                              its starting distance: the lines went slack), so this is not a \
