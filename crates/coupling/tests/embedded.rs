@@ -349,6 +349,32 @@ impl<'m> Membrane<'m> {
         (r, er)
     }
 
+    /// One step of `dt` with the penalty coupling `pen` instead of the walls: the fluid step
+    /// with the grid at `w` (it applies the previous coupling's forces), then the coupling of
+    /// the current shape, whose forces go into the next fluid step. Returns the force on the
+    /// structure, N.
+    fn penalty_step(
+        &mut self,
+        fl: &mut Fluid,
+        pen: &mut Penalty,
+        dt: f64,
+        w: [f64; 3],
+    ) -> [f64; 3] {
+        let r = fl.step(dt, w);
+        assert!(r.ok(), "{r:?}");
+        let tris = &self.mesh.triangles;
+        self.geom.update(tris, &self.st.x, &self.st.y, &self.st.z);
+        self.loads.clear();
+        fl.sources_mut().clear();
+        pen.couple(
+            fl,
+            &Points::from_state(&self.st, &self.geom),
+            dt,
+            &mut self.loads,
+        )
+        .force_on_structure_n
+    }
+
     /// Move every node by `v dt`.
     fn translate(&mut self, v: [f64; 3], dt: f64) {
         for i in 0..self.st.len() {
@@ -564,18 +590,10 @@ fn both_methods_conserve_momentum() {
                     impulse[d] += er.force_on_structure_n[d] * dt;
                 }
             } else {
-                let r = fl.step(dt, [0.0; 3]);
-                assert!(r.ok());
-                let Membrane {
-                    st, geom, loads, ..
-                } = &mut mem;
-                geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
-                loads.clear();
-                fl.sources_mut().clear();
                 // Applied in the next fluid step: counted then.
-                let cr = pen.couple(&mut fl, &Points::from_state(st, geom), dt, loads);
+                let f = mem.penalty_step(&mut fl, &mut pen, dt, [0.0; 3]);
                 for d in 0..3 {
-                    impulse[d] += cr.force_on_structure_n[d] * dt;
+                    impulse[d] += f[d] * dt;
                 }
             }
             mem.translate(v, dt);
@@ -696,15 +714,7 @@ fn accelerating_disc(cells: usize, comoving: bool, penalty: Option<f64>, low_mac
         mem.st.vz.iter_mut().for_each(|x| *x = vm);
         let w = if comoving { [0.0, 0.0, vm] } else { [0.0; 3] };
         let fz = if penalty.is_some() {
-            assert!(fl.step(dt, w).ok());
-            let Membrane {
-                st, geom, loads, ..
-            } = &mut mem;
-            geom.update(&mesh.triangles, &st.x, &st.y, &st.z);
-            loads.clear();
-            fl.sources_mut().clear();
-            pen.couple(&mut fl, &Points::from_state(st, geom), dt, loads)
-                .force_on_structure_n[2]
+            mem.penalty_step(&mut fl, &mut pen, dt, w)[2]
         } else {
             mem.step(&mut fl, w, Some(dt)).1.force_on_structure_n[2]
         };
