@@ -699,3 +699,40 @@ fn an_interrupted_inflation_is_marked_and_has_no_steady_figures() {
     }
     assert_eq!(s["coupling_method"], "penalty");
 }
+
+/// At 90 deg the flow has no component along the canopy axis to keep the lines taut: with
+/// only the attitude held the flexible canopy comes down its slack lines towards O (its
+/// fabric's centroid at about half its starting distance after 1 s on the coarse case; on
+/// the default case it leaves the box by 1.55 s), and `coeffs.hold = "position"` holds its
+/// place too, so it stays where it started and coupled to the air (docs/fsi.md).
+#[test]
+fn the_position_hold_keeps_a_canopy_at_90_deg_in_place() {
+    let d = tmp("hold90");
+    let reach = |hold: &str| -> (f64, f64, bool) {
+        let out = d.join(hold);
+        coarse_coeffs(
+            &out,
+            &[
+                "coeffs.alpha_deg=[90]",
+                "coeffs.mach=0.15",
+                "coeffs.t_end_s=1.0",
+                &format!("coeffs.hold=\"{hold}\""),
+            ],
+        );
+        let s = summary(&out);
+        let f = |k: &str| s[k][0].as_f64().unwrap();
+        (
+            f("canopy_reach_ratio"),
+            f("outside_box_fraction"),
+            s["uncoupled"][0].as_bool().unwrap(),
+        )
+    };
+    let (slack, _, _) = reach("attitude");
+    let (held, outside, uncoupled) = reach("position");
+    eprintln!("90 deg, reach: attitude held {slack:.3}, position held {held:.3}");
+    assert!(slack < 0.9, "attitude: {slack}");
+    assert!(
+        held > 0.95 && outside == 0.0 && !uncoupled,
+        "position: {held} {outside}"
+    );
+}

@@ -121,6 +121,10 @@ pub struct FsiSystem {
     /// attitude, the reaction to the aerodynamic moment spread over the nodes in proportion
     /// to `m r`.
     pub hold_attitude: bool,
+    /// With [`FsiSystem::hold_attitude`], also remove the canopy's mean (mass-weighted)
+    /// velocity relative to O from the node velocities (`coeffs.hold = "position"`): its
+    /// place is held as well as its attitude.
+    pub hold_position: bool,
     /// The projected area at which the penalty coupling hands over to the embedded one
     /// (`fsi.handover_area_ratio` times the design shape's), m^2.
     handover_area_m2: Option<f64>,
@@ -520,6 +524,7 @@ impl FsiSystem {
             held: fixed_nodes.to_vec(),
             membrane_nodes,
             hold_attitude: false,
+            hold_position: false,
             handover_area_m2,
             handover_t_s: None,
             handover_ramp_s: fsi.handover_ramp_s,
@@ -738,6 +743,11 @@ impl FsiSystem {
                 self.o_m[2] + w[2] * dt,
             );
             let om = self.rigid_rate_about(o_new);
+            let drift = if self.hold_position {
+                self.mean_velocity_from_o()
+            } else {
+                Vec3::zeros()
+            };
             let masses = self.structure.masses();
             let st = &mut self.state;
             for k in 0..st.len() {
@@ -745,7 +755,7 @@ impl FsiSystem {
                     continue;
                 }
                 let r = Vec3::new(st.x[k], st.y[k], st.z[k]) - o_new;
-                let dv = om.cross(&r);
+                let dv = om.cross(&r) + drift;
                 st.vx[k] -= dv.x;
                 st.vy[k] -= dv.y;
                 st.vz[k] -= dv.z;
@@ -797,6 +807,25 @@ impl FsiSystem {
     /// `I w = sum m r x (v - v_O)` with `I = sum m (|r|^2 1 - r r^T)`).
     pub fn parachute_rate_w(&self) -> Vec3 {
         self.rigid_rate_about(Vec3::from(self.o_m))
+    }
+
+    /// The membrane nodes' mass-weighted mean velocity relative to O, m/s (world): the
+    /// canopy's rigid translation relative to O.
+    fn mean_velocity_from_o(&self) -> Vec3 {
+        let st = &self.state;
+        let masses = self.structure.masses();
+        let vo = Vec3::from(self.v_o_mps);
+        let (mut p, mut m) = (Vec3::zeros(), 0.0);
+        for &k in &self.membrane_nodes {
+            let k = k as usize;
+            p += masses[k] * (Vec3::new(st.vx[k], st.vy[k], st.vz[k]) - vo);
+            m += masses[k];
+        }
+        if m > 0.0 {
+            p / m
+        } else {
+            Vec3::zeros()
+        }
     }
 
     /// [`FsiSystem::parachute_rate_w`] about the point `o` (world) moving with O.

@@ -196,6 +196,8 @@ enum Tunnel {
         release: Option<(f64, Vec<u32>)>,
         /// After the release, hold the attitude (`coeffs.hold = "attitude"`).
         hold_attitude: bool,
+        /// With it, hold the canopy's place too (`coeffs.hold = "position"`).
+        hold_position: bool,
     },
     Body(Box<BodyTunnel>),
 }
@@ -229,11 +231,13 @@ impl Tunnel {
                 alpha_deg,
                 release,
                 hold_attitude,
+                hold_position,
             } => {
                 if let Some((at, keep)) = release {
                     if sys.time_s() >= *at - 1e-12 {
                         sys.release(keep);
                         sys.hold_attitude = *hold_attitude;
+                        sys.hold_position = *hold_position;
                         *release = None;
                     }
                 }
@@ -524,6 +528,7 @@ pub fn run_angle(
             });
             // Released from the start: the attitude hold applies at once.
             sys.hold_attitude = !cp.rigid && !vent_hold && release.is_none();
+            sys.hold_position = sys.hold_attitude && cp.hold == CoeffsHold::Position;
             (
                 (cfg.canopy.nominal_area_m2(), cfg.canopy.dc()),
                 Tunnel::Canopy {
@@ -531,6 +536,7 @@ pub fn run_angle(
                     alpha_deg,
                     release,
                     hold_attitude: !vent_hold,
+                    hold_position: cp.hold == CoeffsHold::Position,
                 },
             )
         }

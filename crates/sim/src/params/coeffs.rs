@@ -52,7 +52,9 @@ pub struct CoeffsParams {
     /// coupled step, so the reaction to the aerodynamic moment is spread over the canopy's
     /// mass and the fabric deforms freely) or `"vent"` (O and the vent ring held, the
     /// procedure before 2026-12-23: the reaction concentrates at the vent and folds the
-    /// band from about 20 deg). Default `"attitude"`.
+    /// band from about 20 deg) or `"position"` (as `"attitude"`, and the canopy's mean
+    /// translation relative to O removed too, so slack lines cannot let it come towards O at
+    /// large angles). Default `"attitude"`.
     pub hold: CoeffsHold,
     /// Run at this Mach number instead of the atmosphere's (`speed_mps` over its speed of
     /// sound, 0.088 at the defaults): the ambient pressure is lowered to
@@ -189,6 +191,11 @@ pub enum CoeffsHold {
     Attitude,
     /// O and the vent ring held.
     Vent,
+    /// As `attitude`, and the canopy's mean translation relative to O removed too (a sting
+    /// holding its place as well as its attitude, the fabric free to deform): the lines
+    /// carry no compression, so beyond about 50 deg the attitude alone lets the canopy come
+    /// down its slack lines towards O (docs/fsi.md, "The flexible canopy in the tunnel").
+    Position,
 }
 
 /// Config section `coeffs.body`.
