@@ -187,6 +187,13 @@ pub enum Model {
     Body(Box<Body>),
 }
 
+/// The released flexible canopy's hold after every coupled step, as `coeffs.hold` says (the
+/// vent ring's hold is in the held nodes instead).
+fn apply_hold(sys: &mut FsiSystem, hold: CoeffsHold) {
+    sys.hold_attitude = hold != CoeffsHold::Vent;
+    sys.hold_position = hold == CoeffsHold::Position;
+}
+
 /// One angle's tunnel: the canopy's coupled system or a rigid body.
 enum Tunnel {
     Canopy {
@@ -194,10 +201,8 @@ enum Tunnel {
         alpha_deg: f64,
         /// Pending release (`coeffs.release_s`): its time and the nodes held after it.
         release: Option<(f64, Vec<u32>)>,
-        /// After the release, hold the attitude (`coeffs.hold = "attitude"`).
-        hold_attitude: bool,
-        /// With it, hold the canopy's place too (`coeffs.hold = "position"`).
-        hold_position: bool,
+        /// After the release, hold it as `coeffs.hold` says ([`apply_hold`]).
+        hold: CoeffsHold,
     },
     Body(Box<BodyTunnel>),
 }
@@ -230,14 +235,12 @@ impl Tunnel {
                 sys,
                 alpha_deg,
                 release,
-                hold_attitude,
-                hold_position,
+                hold,
             } => {
                 if let Some((at, keep)) = release {
                     if sys.time_s() >= *at - 1e-12 {
                         sys.release(keep);
-                        sys.hold_attitude = *hold_attitude;
-                        sys.hold_position = *hold_position;
+                        apply_hold(sys, *hold);
                         *release = None;
                     }
                 }
@@ -336,6 +339,17 @@ pub struct AngleResult {
     pub canopy_reach_ratio: f64,
 }
 
+/// What is wrong with a run ([`AngleResult::caveat`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Caveat {
+    /// Part of the canopy left the fluid box (left out of the table).
+    LeftBox,
+    /// The surface coupled no point in some step (left out of the table).
+    Uncoupled,
+    /// The canopy came towards O on slack lines (kept, noted).
+    Slack,
+}
+
 /// Below this [`AngleResult::canopy_reach_ratio`] the canopy has come towards O (its lines
 /// slack): logged as a warning.
 pub const COLLAPSED_REACH: f64 = 0.9;
@@ -350,6 +364,20 @@ impl AngleResult {
     /// Left out of the tables: [`AngleResult::uncoupled`] or [`AngleResult::left_box`].
     pub fn unusable(&self) -> bool {
         self.uncoupled() || self.left_box()
+    }
+
+    /// What the run's warning and the table's comment say about it, in order of precedence:
+    /// left the box, uncoupled (both left out), the canopy on slack lines (kept), or nothing.
+    pub fn caveat(&self) -> Option<Caveat> {
+        if self.left_box() {
+            Some(Caveat::LeftBox)
+        } else if self.uncoupled() {
+            Some(Caveat::Uncoupled)
+        } else if self.canopy_reach_ratio < COLLAPSED_REACH {
+            Some(Caveat::Slack)
+        } else {
+            None
+        }
     }
 
     /// Some step of the averaging window coupled no point ([`AngleResult::min_coupled_points`]
@@ -527,16 +555,16 @@ pub fn run_angle(
                 (cp.release_s, keep)
             });
             // Released from the start: the attitude hold applies at once.
-            sys.hold_attitude = !cp.rigid && !vent_hold && release.is_none();
-            sys.hold_position = sys.hold_attitude && cp.hold == CoeffsHold::Position;
+            if !cp.rigid && release.is_none() {
+                apply_hold(&mut sys, cp.hold);
+            }
             (
                 (cfg.canopy.nominal_area_m2(), cfg.canopy.dc()),
                 Tunnel::Canopy {
                     sys: Box::new(sys),
                     alpha_deg,
                     release,
-                    hold_attitude: !vent_hold,
-                    hold_position: cp.hold == CoeffsHold::Position,
+                    hold: cp.hold,
                 },
             )
         }
@@ -859,31 +887,28 @@ impl Scenario for CoeffsScenario {
                         LogLevel::Info,
                         &format!("alpha = {a} deg: C_D = {:.4}, C_m = {:.4}", r.cd, r.cm),
                     );
-                    let mut warn = |msg: String| {
-                        rec.log(t0 + cp.t_end_s, LogLevel::Warning, &msg);
-                        eprintln!("warning: {msg}");
-                    };
-                    if r.left_box() {
-                        warn(format!(
+                    let msg = r.caveat().map(|c| match c {
+                        Caveat::LeftBox => format!(
                             "alpha = {a} deg: {:.0} % of the canopy's fabric left the fluid box \
                              in the averaging window (blown out of the tunnel): the air missed \
                              it, its loads are not the canopy's, left out of the table",
                             100.0 * r.outside_box_fraction
-                        ));
-                    } else if r.uncoupled() {
-                        warn(format!(
+                        ),
+                        Caveat::Uncoupled => format!(
                             "alpha = {a} deg: in some step of the averaging window the surface \
                              coupled no point of the grid (a canopy folded within a cell crosses \
                              no face): its loads are an artefact, left out of the table"
-                        ));
-                    }
-                    if !r.unusable() && r.canopy_reach_ratio < COLLAPSED_REACH {
-                        warn(format!(
+                        ),
+                        Caveat::Slack => format!(
                             "alpha = {a} deg: the canopy came towards O (its centroid at {:.2} of \
                              its starting distance: the lines went slack), so this is not a \
                              canopy held at this angle; kept in the table, marked there",
                             r.canopy_reach_ratio
-                        ));
+                        ),
+                    });
+                    if let Some(msg) = msg {
+                        rec.log(t0 + cp.t_end_s, LogLevel::Warning, &msg);
+                        eprintln!("warning: {msg}");
                     }
                     results.push(r);
                 }
@@ -938,26 +963,24 @@ impl Scenario for CoeffsScenario {
                 num(b.nominal_diameter_m)
             ));
             for r in &results {
-                if r.left_box() {
-                    table.push_str(&format!(
-                        "# Left out: alpha = {} deg, whose canopy left the fluid box in its window\n\
+                let a = r.alpha_deg;
+                table.push_str(&match r.caveat() {
+                    Some(Caveat::LeftBox) => format!(
+                        "# Left out: alpha = {a} deg, whose canopy left the fluid box in its window\n\
                          # ({:.0} % of the fabric outside: the air missed it).\n",
-                        r.alpha_deg,
                         100.0 * r.outside_box_fraction
-                    ));
-                } else if r.uncoupled() {
-                    table.push_str(&format!(
-                        "# Left out: alpha = {} deg, whose canopy coupled no point of the grid in some\n\
-                         # step of its window (folded within a cell: its loads are an artefact).\n",
-                        r.alpha_deg
-                    ));
-                } else if r.canopy_reach_ratio < COLLAPSED_REACH {
-                    table.push_str(&format!(
-                        "# Note: at alpha = {} deg the canopy came towards O (centroid at {:.2} of its\n\
+                    ),
+                    Some(Caveat::Uncoupled) => format!(
+                        "# Left out: alpha = {a} deg, whose canopy coupled no point of the grid in some\n\
+                         # step of its window (folded within a cell: its loads are an artefact).\n"
+                    ),
+                    Some(Caveat::Slack) => format!(
+                        "# Note: at alpha = {a} deg the canopy came towards O (centroid at {:.2} of its\n\
                          # starting distance, the lines slack): not a canopy held at that angle.\n",
-                        r.alpha_deg, r.canopy_reach_ratio
-                    ));
-                }
+                        r.canopy_reach_ratio
+                    ),
+                    None => String::new(),
+                });
             }
             table.push_str("alpha_deg,cd,cl,cm_cp\n");
             let cp_over_dc = b.cp_distance_m / b.nominal_diameter_m;
